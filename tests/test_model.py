@@ -148,12 +148,33 @@ def test_one_motor_for_the_hip_yaw_pitch(model):
     np.testing.assert_allclose(model.eq_data[0, :5], [0, 1, 0, 0, 0])
 
 
-def test_torque_limits_are_urdf_effort(model):
-    # NAO_FACTS §2 effort column: KneePitch 3.023 (L), HipRoll 3.348, HeadYaw 1.547, WristYaw 0.4075
+def test_torque_limits_are_the_ds6_motors(model):
+    """The MJCF's force range is the V6 (DS6) motor's stall torque at the joint x the assumed gear
+    efficiency (nao_v6_params.yaml motors.gear_efficiency): NAO_FACTS §2 DS6 tables, literal."""
+    eta = 0.656
+    for name, stall_joint in (("LKneePitch", 65e-3 * 130.85), ("LHipRoll", 65e-3 * 201.3),
+                              ("HeadYaw", 14.3e-3 * 150.27), ("LWristYaw", 9.4e-3 * 50.61),
+                              ("RAnklePitch", 65e-3 * 130.85), ("LHipYawPitch", 65e-3 * 201.3)):
+        a = model.actuator(name)
+        np.testing.assert_allclose(a.forcerange, [-eta * stall_joint, eta * stall_joint], rtol=1e-8)   # the XML keeps 9 digits
+    # NAO_FACTS §2 CALC column: 8.51 and 13.08 N·m before gear losses
+    assert model.actuator("LKneePitch").forcerange[1] / eta == pytest.approx(8.51, abs=0.01)
+    assert model.actuator("LHipRoll").forcerange[1] / eta == pytest.approx(13.08, abs=0.01)
+
+
+def test_urdf_servo_model_is_selectable():
+    """motor_model "urdf" gives the URDF effort column as the force limit and its velocity limit."""
+    from nao_sim_bridge.sim import NaoSim
+    sim = NaoSim({"motor_model": "urdf"})
+    m = sim.model
     for name, eff in (("LKneePitch", 3.023), ("LHipRoll", 3.348), ("HeadYaw", 1.547),
                       ("LWristYaw", 0.4075), ("RAnklePitch", 3.0226)):
-        a = model.actuator(name)
-        np.testing.assert_allclose(a.forcerange, [-eff, eff], atol=1e-12)
+        np.testing.assert_allclose(m.actuator(name).forcerange, [-eff, eff], atol=1e-12)
+    assert sim.servos["LKneePitch"].w_0 == 6.40239
+    ds6 = NaoSim({"motor_model": "ds6"})
+    assert ds6.servos["LKneePitch"].w_0 == pytest.approx(8700 * 2 * np.pi / 60 / 130.85)   # 6.96 rad/s
+    with pytest.raises(ValueError, match="motor_model"):
+        NaoSim({"motor_model": "v3"})
 
 
 def test_fsr_and_imu_sites(model):

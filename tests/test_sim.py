@@ -160,15 +160,16 @@ def test_coupled_hip_yaw_pitch_follows_left():
     assert sim.joint_efforts()[iR] == sim.joint_efforts()[iL]
 
 
-@pytest.mark.parametrize("name,target,vmax", [
-    ("HeadYaw", 1.5, 8.26797),       # NAO_FACTS §2 HeadYaw velocity limit (URDF5/6)
-    ("LKneePitch", 1.8, 6.40239),    # NAO_FACTS §2 LKneePitch
+@pytest.mark.parametrize("name,target,vmax,model", [
+    ("HeadYaw", 1.5, 8.26797, "urdf"),       # NAO_FACTS §2 HeadYaw velocity limit (URDF5/6)
+    ("LKneePitch", 1.8, 6.40239, "urdf"),    # NAO_FACTS §2 LKneePitch
+    ("LKneePitch", 1.8, 8700 * 2 * math.pi / 60 / 130.85, "ds6"),   # DS6: 8700 rpm / 130.85
 ])
-def test_velocity_limit(name, target, vmax):
+def test_velocity_limit(name, target, vmax, model):
     """With setpoint slewing and the motor torque-speed line, a large step moves the joint
     no faster than vmax (5 % margin for inertial coupling); without them it is faster."""
     def peak_speed(cfg):
-        sim = NaoSim(cfg)
+        sim = NaoSim({**(cfg or {}), "motor_model": model})
         _floating(sim)
         q = sim.keyframe_positions("standing")
         i = contract.JOINT_NAMES.index(name)
@@ -187,7 +188,7 @@ def test_velocity_limit(name, target, vmax):
 
 
 def test_setpoint_slews_at_vmax_dt():
-    sim = NaoSim({"motor_torque_speed": False})
+    sim = NaoSim({"motor_torque_speed": False, "motor_model": "urdf"})
     q = sim.keyframe_positions("standing")
     i = contract.JOINT_NAMES.index("HeadYaw")
     q[i] = 1.0

@@ -5,15 +5,17 @@ No rclpy here (team rule): the bridge node wraps this class. Arrays follow
 
 What the class models on top of the MJCF (``model/nao_v6.xml``):
 
-* **Servos**: MuJoCo position actuators (kp, kv, force-limited at the URDF effort).
+* **Servos**: MuJoCo position actuators (kp, kv, force-limited at the servo model's torque
+  tau_s; ``motor_model`` in sim.yaml: ``ds6`` = the V6 motors x gear efficiency, ``urdf`` = the
+  URDF effort/velocity columns; see ``model/motors.py``).
   *Stiffness* 0..1 per joint scales kp and kv at run time (gainprm[0], biasprm[1],
   biasprm[2]); stiffness 0 = a limp motor (only the joint damping remains).
-  *Velocity limit* (vmax = URDF velocity limit of the joint, which NAO_FACTS §2 shows to be
-  the motor's no-load speed / gear ratio), enforced two ways, each switchable in sim.yaml:
+  *Velocity limit* (vmax = the model's w_0: the DS6 no-load speed / gear ratio, or the URDF
+  velocity limit, which NAO_FACTS §2 shows to be the V3.2 motor's), enforced two ways, each switchable in sim.yaml:
   (1) ``setpoint_slew``: the servo setpoint moves towards the commanded target at most
   ``vmax * dt`` per physics step, the way a motor board ramps its setpoint;
   (2) ``motor_torque_speed``: the brushed DC motor's linear torque-speed line
-  tau_avail(w) = effort * (1 - w / vmax) in the direction of motion (and up to effort when
+  tau_avail(w) = tau_s * (1 - w / vmax) in the direction of motion (and up to effort when
   braking): the actuator force range is updated every step from the joint speed, so a
   joint cannot be driven faster than vmax (the PD loop alone would overshoot it).
 * **Coupled hip**: one motor for L/RHipYawPitch: only the LHipYawPitch target and
@@ -38,6 +40,7 @@ import yaml
 from nao_sim_bridge import contract
 from nao_sim_bridge.controller import SensorFrame
 from nao_sim_bridge.model import MODEL_XML, PARAMS_YAML
+from nao_sim_bridge.model.motors import servo_table
 
 CONFIG_PATH = Path(__file__).resolve().parent / "config" / "sim.yaml"
 SIDES = ("left", "right")
@@ -147,9 +150,22 @@ class NaoSim:
         # effort index: the follower reports the shared motor's torque
         self._effort_src = np.array([self._act_joint.tolist().index(i if i != self._i_follow else self._i_lead)
                                      for i in range(26)])
+        # servo model (motors.py): torque ceiling tau_s, line speed w_0, kp = tau_s / e_sat
+        model_name = self.config["motor_model"] or self.params["servo"]["motor_model"]
+        self.motor_model = model_name
+        act_names = [contract.JOINT_NAMES[j] for j in self._act_joint]
+        self.servos = servo_table(self.params, model_name, act_names)
+        tau_s = np.array([self.servos[n].tau_s for n in act_names])
+        sv = self.params["servo"]
+        m.actuator_gainprm[:, 0] = tau_s / sv["e_sat_rad"]
+        m.actuator_biasprm[:, 1] = -m.actuator_gainprm[:, 0]
+        m.actuator_biasprm[:, 2] = -m.actuator_gainprm[:, 0] * sv["t_d_s"]
+        m.actuator_forcerange[:, 0] = -tau_s
+        m.actuator_forcerange[:, 1] = tau_s
         self._kp0 = m.actuator_gainprm[:, 0].copy()
         self._kv0 = -m.actuator_biasprm[:, 2].copy()
-        vmax = np.array([self.params["joints"][contract.JOINT_NAMES[j]]["vmax"] for j in self._act_joint])
+        vmax = np.array([self.servos[n].w_0 for n in act_names])
+        self._vmax = vmax
         self._vstep = vmax * dt
         self._neg_vstep = -self._vstep
         self._inv_vmax = 1.0 / vmax

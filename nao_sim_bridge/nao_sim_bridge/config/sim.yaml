@@ -21,6 +21,9 @@ coupling_solref: [0.002, 1.0] # RHipYawPitch = LHipYawPitch equality: time const
 
 setpoint_slew: true           # slew the servo setpoints at the joints' vmax (nao_v6_params.yaml)
 motor_torque_speed: true      # DC-motor torque-speed line: available torque falls to 0 at vmax
+motor_model: null             # servo model: null = the MJCF's (nao_v6_params.yaml servo.motor_model, "ds6"),
+                              # "ds6" = V6 motors (stall x ratio x gear efficiency, no-load speed),
+                              # "urdf" = URDF effort / velocity limit (model/motors.py)
 
 fall:                         # DESIGN.md §7 "fall"
   torso_height_min_m: 0.2

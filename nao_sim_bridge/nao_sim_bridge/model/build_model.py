@@ -10,8 +10,9 @@ Model summary
 * RHipYawPitch is coupled to LHipYawPitch by a joint equality (q_R = q_L), the
   MuJoCo form of the URDF mimic (NAO_FACTS §2: one shared motor); only
   LHipYawPitch has an actuator (DOC-CTRL: LHipYawPitch has priority). 25 actuators.
-* Position actuators ``kp = effort / e_sat``, ``kv = kp * t_d``, force-limited at the
-  URDF effort. Stiffness 0..1 is applied by :class:`nao_sim_bridge.sim.NaoSim`
+* Position actuators ``kp = tau_s / e_sat``, ``kv = kp * t_d``, force-limited at the
+  servo model's torque tau_s (``servo.motor_model``: the DS6 V6 motors or the URDF effort,
+  ``motors.py``). Stiffness 0..1 is applied by :class:`nao_sim_bridge.sim.NaoSim`
   at run time by scaling gainprm/biasprm; the velocity limit is enforced there
   by slewing the targets.
 * Collisions: only the two sole boxes against the floor (contype/conaffinity).
@@ -35,6 +36,7 @@ import numpy as np
 import yaml
 
 from nao_sim_bridge import contract
+from nao_sim_bridge.model.motors import servo
 
 HERE = Path(__file__).resolve().parent
 PARAMS_PATH = HERE / "nao_v6_params.yaml"
@@ -168,10 +170,11 @@ def _actuators_xml(p: dict) -> str:
         if name == contract.COUPLED_JOINT[0]:
             continue  # RHipYawPitch: driven through the equality constraint
         j = p["joints"][name]
-        kp = j["effort"] / s["e_sat_rad"]
+        tau = servo(p, name, s["motor_model"]).tau_s
+        kp = tau / s["e_sat_rad"]
         kv = kp * s["t_d_s"]
         out.append(f'<position name="{name}" joint="{name}" kp="{kp:.9g}" kv="{kv:.9g}" '
-                   f'forcelimited="true" forcerange="{-j["effort"]:.9g} {j["effort"]:.9g}" '
+                   f'forcelimited="true" forcerange="{-tau:.9g} {tau:.9g}" '
                    f'ctrllimited="true" ctrlrange="{_fmt(j["range"])}"/>')
     return "\n".join(out)
 

@@ -133,31 +133,31 @@
 <joint name="hip_yaw_pitch_coupling" joint1="RHipYawPitch" joint2="LHipYawPitch" polycoef="0 1 0 0 0" solref="0.002 1.0"/>
 </equality>
 <actuator>
-<position name="HeadYaw" joint="HeadYaw" kp="30.94" kv="0.12376" forcelimited="true" forcerange="-1.547 1.547" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
-<position name="HeadPitch" joint="HeadPitch" kp="30.64" kv="0.12256" forcelimited="true" forcerange="-1.532 1.532" ctrllimited="true" ctrlrange="-0.671952 0.514872"/>
-<position name="LShoulderPitch" joint="LShoulderPitch" kp="26.58" kv="0.10632" forcelimited="true" forcerange="-1.329 1.329" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
-<position name="LShoulderRoll" joint="LShoulderRoll" kp="35.67" kv="0.14268" forcelimited="true" forcerange="-1.7835 1.7835" ctrllimited="true" ctrlrange="-0.314159 1.32645"/>
-<position name="LElbowYaw" joint="LElbowYaw" kp="30.94" kv="0.12376" forcelimited="true" forcerange="-1.547 1.547" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
-<position name="LElbowRoll" joint="LElbowRoll" kp="30.64" kv="0.12256" forcelimited="true" forcerange="-1.532 1.532" ctrllimited="true" ctrlrange="-1.54462 -0.0349066"/>
-<position name="LWristYaw" joint="LWristYaw" kp="8.15" kv="0.0326" forcelimited="true" forcerange="-0.4075 0.4075" ctrllimited="true" ctrlrange="-1.82387 1.82387"/>
-<position name="LHipYawPitch" joint="LHipYawPitch" kp="66.96" kv="0.26784" forcelimited="true" forcerange="-3.348 3.348" ctrllimited="true" ctrlrange="-1.14529 0.740718"/>
-<position name="LHipRoll" joint="LHipRoll" kp="66.96" kv="0.26784" forcelimited="true" forcerange="-3.348 3.348" ctrllimited="true" ctrlrange="-0.379435 0.79046"/>
-<position name="LHipPitch" joint="LHipPitch" kp="60.46" kv="0.24184" forcelimited="true" forcerange="-3.023 3.023" ctrllimited="true" ctrlrange="-1.53589 0.48398"/>
-<position name="LKneePitch" joint="LKneePitch" kp="60.46" kv="0.24184" forcelimited="true" forcerange="-3.023 3.023" ctrllimited="true" ctrlrange="-0.0923279 2.11255"/>
-<position name="LAnklePitch" joint="LAnklePitch" kp="60.46" kv="0.24184" forcelimited="true" forcerange="-3.023 3.023" ctrllimited="true" ctrlrange="-1.18944 0.922581"/>
-<position name="LAnkleRoll" joint="LAnkleRoll" kp="66.96" kv="0.26784" forcelimited="true" forcerange="-3.348 3.348" ctrllimited="true" ctrlrange="-0.397761 0.768992"/>
-<position name="RHipRoll" joint="RHipRoll" kp="66.96" kv="0.26784" forcelimited="true" forcerange="-3.348 3.348" ctrllimited="true" ctrlrange="-0.79046 0.379435"/>
-<position name="RHipPitch" joint="RHipPitch" kp="60.452" kv="0.241808" forcelimited="true" forcerange="-3.0226 3.0226" ctrllimited="true" ctrlrange="-1.53589 0.48398"/>
-<position name="RKneePitch" joint="RKneePitch" kp="60.452" kv="0.241808" forcelimited="true" forcerange="-3.0226 3.0226" ctrllimited="true" ctrlrange="-0.0923279 2.11255"/>
-<position name="RAnklePitch" joint="RAnklePitch" kp="60.452" kv="0.241808" forcelimited="true" forcerange="-3.0226 3.0226" ctrllimited="true" ctrlrange="-1.1863 0.932006"/>
-<position name="RAnkleRoll" joint="RAnkleRoll" kp="66.96" kv="0.26784" forcelimited="true" forcerange="-3.348 3.348" ctrllimited="true" ctrlrange="-0.768992 0.397761"/>
-<position name="RShoulderPitch" joint="RShoulderPitch" kp="26.58" kv="0.10632" forcelimited="true" forcerange="-1.329 1.329" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
-<position name="RShoulderRoll" joint="RShoulderRoll" kp="35.66" kv="0.14264" forcelimited="true" forcerange="-1.783 1.783" ctrllimited="true" ctrlrange="-1.32645 0.314159"/>
-<position name="RElbowYaw" joint="RElbowYaw" kp="30.94" kv="0.12376" forcelimited="true" forcerange="-1.547 1.547" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
-<position name="RElbowRoll" joint="RElbowRoll" kp="30.64" kv="0.12256" forcelimited="true" forcerange="-1.532 1.532" ctrllimited="true" ctrlrange="0.0349066 1.54462"/>
-<position name="RWristYaw" joint="RWristYaw" kp="8.15" kv="0.0326" forcelimited="true" forcerange="-0.4075 0.4075" ctrllimited="true" ctrlrange="-1.82387 1.82387"/>
-<position name="LHand" joint="LHand" kp="5.84" kv="0.02336" forcelimited="true" forcerange="-0.292 0.292" ctrllimited="true" ctrlrange="0 1"/>
-<position name="RHand" joint="RHand" kp="5.84" kv="0.02336" forcelimited="true" forcerange="-0.292 0.292" ctrllimited="true" ctrlrange="0 1"/>
+<position name="HeadYaw" joint="HeadYaw" kp="28.1930563" kv="0.112772225" forcelimited="true" forcerange="-1.40965282 1.40965282" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
+<position name="HeadPitch" joint="HeadPitch" kp="32.4988435" kv="0.129995374" forcelimited="true" forcerange="-1.62494218 1.62494218" ctrllimited="true" ctrlrange="-0.671952 0.514872"/>
+<position name="LShoulderPitch" joint="LShoulderPitch" kp="44.1625498" kv="0.176650199" forcelimited="true" forcerange="-2.20812749 2.20812749" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
+<position name="LShoulderRoll" joint="LShoulderRoll" kp="32.4988435" kv="0.129995374" forcelimited="true" forcerange="-1.62494218 1.62494218" ctrllimited="true" ctrlrange="-0.314159 1.32645"/>
+<position name="LElbowYaw" joint="LElbowYaw" kp="28.1930563" kv="0.112772225" forcelimited="true" forcerange="-1.40965282 1.40965282" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
+<position name="LElbowRoll" joint="LElbowRoll" kp="32.4988435" kv="0.129995374" forcelimited="true" forcerange="-1.62494218 1.62494218" ctrllimited="true" ctrlrange="-1.54462 -0.0349066"/>
+<position name="LWristYaw" joint="LWristYaw" kp="6.24163008" kv="0.0249665203" forcelimited="true" forcerange="-0.312081504 0.312081504" ctrllimited="true" ctrlrange="-1.82387 1.82387"/>
+<position name="LHipYawPitch" joint="LHipYawPitch" kp="171.66864" kv="0.68667456" forcelimited="true" forcerange="-8.583432 8.583432" ctrllimited="true" ctrlrange="-1.14529 0.740718"/>
+<position name="LHipRoll" joint="LHipRoll" kp="171.66864" kv="0.68667456" forcelimited="true" forcerange="-8.583432 8.583432" ctrllimited="true" ctrlrange="-0.379435 0.79046"/>
+<position name="LHipPitch" joint="LHipPitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-1.53589 0.48398"/>
+<position name="LKneePitch" joint="LKneePitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-0.0923279 2.11255"/>
+<position name="LAnklePitch" joint="LAnklePitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-1.18944 0.922581"/>
+<position name="LAnkleRoll" joint="LAnkleRoll" kp="171.66864" kv="0.68667456" forcelimited="true" forcerange="-8.583432 8.583432" ctrllimited="true" ctrlrange="-0.397761 0.768992"/>
+<position name="RHipRoll" joint="RHipRoll" kp="171.66864" kv="0.68667456" forcelimited="true" forcerange="-8.583432 8.583432" ctrllimited="true" ctrlrange="-0.79046 0.379435"/>
+<position name="RHipPitch" joint="RHipPitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-1.53589 0.48398"/>
+<position name="RKneePitch" joint="RKneePitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-0.0923279 2.11255"/>
+<position name="RAnklePitch" joint="RAnklePitch" kp="111.58888" kv="0.44635552" forcelimited="true" forcerange="-5.579444 5.579444" ctrllimited="true" ctrlrange="-1.1863 0.932006"/>
+<position name="RAnkleRoll" joint="RAnkleRoll" kp="171.66864" kv="0.68667456" forcelimited="true" forcerange="-8.583432 8.583432" ctrllimited="true" ctrlrange="-0.768992 0.397761"/>
+<position name="RShoulderPitch" joint="RShoulderPitch" kp="44.1625498" kv="0.176650199" forcelimited="true" forcerange="-2.20812749 2.20812749" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
+<position name="RShoulderRoll" joint="RShoulderRoll" kp="32.4988435" kv="0.129995374" forcelimited="true" forcerange="-1.62494218 1.62494218" ctrllimited="true" ctrlrange="-1.32645 0.314159"/>
+<position name="RElbowYaw" joint="RElbowYaw" kp="28.1930563" kv="0.112772225" forcelimited="true" forcerange="-1.40965282 1.40965282" ctrllimited="true" ctrlrange="-2.08567 2.08567"/>
+<position name="RElbowRoll" joint="RElbowRoll" kp="32.4988435" kv="0.129995374" forcelimited="true" forcerange="-1.62494218 1.62494218" ctrllimited="true" ctrlrange="0.0349066 1.54462"/>
+<position name="RWristYaw" joint="RWristYaw" kp="6.24163008" kv="0.0249665203" forcelimited="true" forcerange="-0.312081504 0.312081504" ctrllimited="true" ctrlrange="-1.82387 1.82387"/>
+<position name="LHand" joint="LHand" kp="4.46940672" kv="0.0178776269" forcelimited="true" forcerange="-0.223470336 0.223470336" ctrllimited="true" ctrlrange="0 1"/>
+<position name="RHand" joint="RHand" kp="4.46940672" kv="0.0178776269" forcelimited="true" forcerange="-0.223470336 0.223470336" ctrllimited="true" ctrlrange="0 1"/>
 </actuator>
 <sensor>
 <gyro name="gyro" site="imu_gyro"/>

@@ -31,9 +31,9 @@ sole:   # left foot, origin = sole point under the ankle; the right foot mirrors
 
 # Hinge joints. axis in the joint frame; range = URDF5 = URDF6 limit (NAO_FACTS §2 table, column
 # "URDF5 = URDF6 limit"); vmax = URDF5/6 velocity limit; effort = URDF5/6 effort (NAO_FACTS §2).
-# Torque-limit choice: the URDF effort column, not the DS6 stall torque. The DS6 "stall torque at the
-# joint" is a CALC without gear efficiency, i.e. a ceiling the motor reaches only at zero speed and
-# cannot hold; the URDF effort is the maker's own limit for its simulation model.
+# Torque limits: two servo models, selected by servo.motor_model below (and per run by sim.yaml
+# motor_model): "urdf" = these effort/vmax columns (V3-era figures, NAO_FACTS §2 note), "ds6" = the V6
+# motors of the `motors:` section (stall torque at the joint x gear efficiency, no-load speed).
 # RKneePitch: the doc gives -5.90..121.47 deg, URDF5/6 use the left range for both; URDF taken (§2 DIFFERS).
 # L/RHipPitch: URDF -1.53589 (= doc -88 deg); BH-JL -93 deg and V3.3 -101.6 deg not used (§2 DIFFERS).
 # Hand: "normalised 0..1" (NAO_FACTS §2 LHand row) is simulated as a 0..1 rad hinge about x.
@@ -122,6 +122,44 @@ servo:
   armature: 0.002
   # ASSUMPTION: viscous joint damping (gear friction; not published, NAO_FACTS §7).
   damping: 0.01
+  # Which servo model the MJCF gets (NaoSim can switch per run, sim.yaml motor_model):
+  # "ds6" (V6 motors, section `motors`) or "urdf" (effort / vmax columns of `joints`).
+  motor_model: ds6
+
+# V6 motors (NAO_FACTS §2 "Motors and gear ratios — V6 (DS6)"). Per motor type: no-load speed [rpm],
+# stall torque [mN·m], continuous torque [mN·m] of the DC motor; per joint: motor type and gear ratio.
+# The DS6 model of a joint: stall torque tau_s = stall * ratio * eta, no-load speed w_0 = rpm * 2 pi / 60 / ratio,
+# available torque along the DC motor's line tau(w) = tau_s * (1 - w / w_0) (sim.py).
+motors:
+  # ASSUMPTION (not published for NAO, NAO_FACTS §7): gear efficiency eta of the whole train.
+  # NAO's reductions are multi-stage gear trains (Gouaillier et al. 2009, "Mechatronic design of NAO
+  # humanoid", ICRA); the stage count is not published. maxon's catalogue convention for its small
+  # gearheads is a maximum efficiency of about 90 % per stage (0.9^n: 81 / 73 / 66 % for 2 / 3 / 4
+  # stages); a ratio of 130-201 needs about 4 stages of ~3.4-3.8 each, so eta = 0.9^4 = 0.656 for the
+  # legs. A planetary stage can lose as little as 3 % (maxon GPX, Design World 2020), which would give
+  # 0.885: eta is the number to vary when a figure depends on the torque ceiling.
+  gear_efficiency: 0.656
+  types:                     # NAO_FACTS §2 DS6 motor table
+    1: {model: 22NT82213P, no_load_rpm: 8700.0,  stall_mNm: 65.0, continuous_mNm: 17.8}
+    2: {model: 17N88208E,  no_load_rpm: 8400.0,  stall_mNm: 9.4,  continuous_mNm: 4.9}
+    3: {model: 16GT83210E, no_load_rpm: 10700.0, stall_mNm: 14.3, continuous_mNm: 6.2}
+    4: {model: DCX 16S,    no_load_rpm: 11400.0, stall_mNm: 22.4, continuous_mNm: 2.6}
+    5: {model: 22NT Z20,   no_load_rpm: 8700.0,  stall_mNm: 65.0, continuous_mNm: 17.8}
+  joints:                    # NAO_FACTS §2 DS6 joint table: [motor type, gear ratio]; L/R share the row
+    HeadYaw: [3, 150.27]
+    HeadPitch: [3, 173.22]
+    ShoulderPitch: [4, 150.27]
+    ShoulderRoll: [3, 173.22]
+    ElbowYaw: [3, 150.27]
+    ElbowRoll: [3, 173.22]
+    WristYaw: [2, 50.61]
+    Hand: [2, 36.24]
+    HipYawPitch: [1, 201.3]
+    HipRoll: [1, 201.3]
+    HipPitch: [5, 130.85]
+    KneePitch: [5, 130.85]
+    AnklePitch: [5, 130.85]
+    AnkleRoll: [1, 201.3]
 
 # Keyframes: posture choices (not robot facts). Hip height above the sole per NAO_FACTS §6.
 keyframes:
