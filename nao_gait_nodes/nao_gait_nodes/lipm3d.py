@@ -419,7 +419,7 @@ class Lipm3dGait:
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "min_step_duration_s",
                   "max_step_duration_s", "foot_spacing_m", "eps_s", "max_iterations", "horizon_s",
-                  "plan_dt_s")
+                  "plan_dt_s", "plan_period_s")
         if c["closed_loop_source"] not in ("sensors", "predicted", "none"):
             raise ValueError(f"closed_loop_source must be sensors, predicted or none, got {c['closed_loop_source']!r}")
         if not 0.0 <= c["closed_loop_gain"] <= 1.0:
@@ -497,7 +497,11 @@ class Lipm3dGait:
             raw = np.concatenate([meas[0] - pos, meas[1] - vel])
             tau = self.cfg["innovation_bias_tau_s"]
             if tau > 0:
-                a = min(self.cfg["plan_dt_s"] / tau, 1.0) if self._bias_t is not None else 1.0
+                # first-order low-pass over the time since the previous plan() (the planner's
+                # period, plan_period_s = 0.02 s, before the first), starting from no bias: a
+                # start-up transient must not be taken for a steady bias
+                dt = (t_s - self._bias_t) if self._bias_t is not None else self.cfg["plan_period_s"]
+                a = 1.0 - math.exp(-max(dt, 0.0) / tau)
                 self._bias = self._bias + a * (raw - self._bias)
                 self._bias_t = t_s
                 raw = raw - self._bias

@@ -40,3 +40,4 @@ max_innovation_mps: 0.05     # bound of the velocity innovation per plan
 double_support_height_m: 0.002
 horizon_s: 1.0               # length of each returned Plan
 plan_dt_s: 0.01              # sampling of the Plan
+plan_period_s: 0.02          # how often plan() runs (the 20 ms planner tier, Honda paper): the bias filter's step
