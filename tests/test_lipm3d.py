@@ -251,11 +251,21 @@ def test_closed_loop_removes_a_steady_bias_but_feeds_back_a_push():
     for i in range(n):
         t = i * 0.02
         p, q = g.plan(t, _state(t)), ref.plan(t, _state(t))
-    # the constant offset went into the bias estimate, not into the pendulum: same plan as open loop
-    np.testing.assert_allclose(g._bias, np.r_[bias, 0.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(p.com, q.com, atol=1e-9)
-    # a sudden 1 cm lateral deviation is fed back (all but the bias filter's share dt/tau)
-    kick["dy"] = 0.01
+    # the constant offset goes into the bias estimate, a first-order low-pass over the planner's
+    # period (0.02 s) that starts from zero: bias (1 - exp(-n dt / tau)) after n plans
+    a = 1.0 - np.exp(-0.02 / tau)
+    np.testing.assert_allclose(g._bias, np.r_[bias, 0.0, 0.0] * (1 - (1 - a) ** n), rtol=1e-6)   # t = i * 0.02 in floats
+    # a sudden 1 cm lateral deviation is fed back (all but the bias filter's share a)
+    import copy
+    g2 = copy.deepcopy(g)
+    g2.set_com_estimator(None)
+
+    def est2(state, l, r, support):
+        pos, vel = g2.phase.com_world(state.t_s, g2.k_c)
+        return pos + bias, vel
+    g2.set_com_estimator(est2)
     t = n * 0.02
-    p, q = g.plan(t, _state(t)), ref.plan(t, _state(t))
-    assert p.com[0, 1] - q.com[0, 1] == pytest.approx(0.01 * (1 - CFG["plan_dt_s"] / tau), rel=1e-9)
+    q = g2.plan(t, _state(t))
+    kick["dy"] = 0.01
+    p = g.plan(t, _state(t))
+    assert p.com[0, 1] - q.com[0, 1] == pytest.approx(0.01 * (1 - a), abs=1e-7)   # Plan arrays are float32
