@@ -20,6 +20,7 @@ import numpy as np
 
 from .gait_api import Plan, Reference, RobotState
 from .gaits import make_gait
+from .heading_hold import HeadingHold
 from .stabilizer import quat_to_rp
 from .state_manager import StateManager
 
@@ -47,8 +48,10 @@ class PlannerTier:
     """The 20 ms tier: a gait from the registry plus the scripted walk command."""
 
     def __init__(self, gait: str, gait_config: Optional[dict] = None,
-                 command: Sequence[float] = (0.0, 0.0, 0.0), command_at_s: float = 0.0):
+                 command: Sequence[float] = (0.0, 0.0, 0.0), command_at_s: float = 0.0,
+                 heading_config: Optional[dict] = None):
         self.gait = make_gait(gait, gait_config or None)
+        self.heading = HeadingHold(heading_config)
         cmd = np.asarray(command, dtype=float)
         if cmd.shape != (3,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"command must be 3 finite numbers (vx, vy, wz), got {command!r}")
@@ -60,17 +63,23 @@ class PlannerTier:
         """Standing start; the sole poses at reset define the world frame."""
         self.gait.reset(state, np.asarray(l_sole0, float), np.asarray(r_sole0, float))
         self._command_given = False
+        self.heading.reset(float(state.torso_rpy[2]))
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
-        """A live command (``/cmd_vel``) replaces the scripted one."""
-        self.command = np.array([vx, vy, wz], dtype=float)
+        """A live command (``/cmd_vel``) replaces the scripted one (applied at the next plan)."""
+        cmd = np.array([vx, vy, wz], dtype=float)
+        if not np.all(np.isfinite(cmd)):
+            raise ValueError(f"walk command must be finite, got {cmd}")
+        self.command = cmd
         self._command_given = True
-        self.gait.set_command(vx, vy, wz)
 
     def plan(self, t_s: float, state: RobotState, predicted: Optional[dict]) -> Plan:
         if not self._command_given and t_s >= self.command_at_s - 1e-12:
-            self.gait.set_command(*self.command)
             self._command_given = True
+        if self._command_given:
+            vx, vy, wz = self.command
+            walking = bool(np.any(self.command != 0))
+            self.gait.set_command(vx, vy, self.heading(t_s, wz, float(state.torso_rpy[2]), walking))
         state.predicted = predicted
         return self.gait.plan(t_s, state)
 
