@@ -80,4 +80,4 @@ set -e
 echo
 ros2 bag info "$bag"
 echo
-python3 -m nao_gait_nodes.bag_report "$bag" --command "$vx" "$vy"
+python3 -m nao_gait_nodes.bag_report "$bag" --command "$vx" "$vy" "$wz" --gait "$gait"

@@ -27,13 +27,35 @@ def test_walking_speed_uses_the_steady_window_and_the_commanded_direction():
         metrics.walking_speed(t, pos, (0.0, 0.0))
 
 
-def test_com_swing_offset_is_half_the_peak_to_peak_about_the_moving_mean():
+def test_com_swing_offset_is_half_the_peak_to_peak_per_measured_cycle():
     t = np.arange(0, 10, 0.005)
     T = 0.2                                                 # step duration
-    y = 0.0058 * np.sin(np.pi * t / T) + 0.01 * t           # sway + drift
+    y = 0.0058 * np.sin(np.pi * t / T) + 0.001 * t          # sway + drift
+    y[(t > 6.0) & (t < 6.4)] *= 2.0                         # one cycle swings twice as far
     com = np.column_stack([0.1 * t, y, 0 * t])
-    off = metrics.com_swing_offset(t, com, (0.1, 0.0), window_s=2 * T)
-    assert off == pytest.approx(0.0058, rel=0.02)
+    sw = metrics.com_swing_per_cycle(t, com, (0.1, 0.0))
+    assert sw["cycle_s"] == pytest.approx(0.4, abs=0.005) and sw["realised"]
+    assert sw["median_m"] == pytest.approx(0.0058, rel=0.02) and sw["offset_m"] == sw["median_m"]
+    assert sw["max_m"] == pytest.approx(2 * 0.0058, rel=0.05)
+    assert sw["cycles"] == pytest.approx((10 - 2) / 0.4 - 1, abs=1)
+    # the same sway at T = 0.3 s is not the thesis's 0.2 s step: no figure
+    sw = metrics.com_swing_per_cycle(t, np.column_stack([0.1 * t, 0.0058 * np.sin(np.pi * t / 0.3), 0 * t]),
+                                     (0.1, 0.0))
+    assert sw["cycle_s"] == pytest.approx(0.6, abs=0.005) and not sw["realised"] and sw["offset_m"] is None
+
+
+def test_drift_and_heading():
+    t = np.arange(0, 10, 0.01)
+    pos = np.column_stack([0.1 * t, -0.002 * t, 0.3 + 0 * t])
+    rpy = np.zeros((len(t), 3))
+    rpy[:, 2] = np.radians(0.5) * t                         # turns 5 deg over the run
+    d = metrics.drift(t, pos, rpy, (0.1, 0.0, 0.0))
+    assert d["drift_cm_per_m"] == pytest.approx(2.0, rel=1e-6)
+    assert d["perp_m"] == pytest.approx(-0.002 * (9.74 - 0.25), rel=1e-6)     # between the 0.5 s end windows' means
+    assert d["heading_change_deg"] == pytest.approx(0.5 * (9.99 - 0.25 - 0.25), rel=1e-2)
+    # a commanded turn is not a heading error
+    d = metrics.drift(t, pos, rpy, (0.1, 0.0, np.radians(0.5)))
+    assert d["drift_cm_per_m"] is None and abs(d["heading_change_deg"]) < 0.1
 
 
 def test_fall_and_rejection_time():
@@ -45,14 +67,15 @@ def test_fall_and_rejection_time():
     assert metrics.fall_time(t, pos, rpy) == pytest.approx(3.01, abs=0.011)
     pos[t > 2.0, 2] = 0.15
     assert metrics.fall_time(t, pos, rpy) == pytest.approx(2.01, abs=0.011)
-    # velocity error decays as 0.3 exp(-(t-1)/0.2) after a push ending at 1 s
+    # velocity error decays as 0.3 exp(-(t-1)/0.2) after a push ending at 1 s; a cycle of 0.1 s
     v = np.zeros((len(t), 3))
     v[:, 0] = 0.1 + np.where(t >= 1.0, 0.3 * np.exp(-(t - 1.0) / 0.2), 0.0)
     rpy = np.zeros((len(t), 3))
-    tr = metrics.disturbance_rejection_time(t, v, rpy, 1.0, (0.1, 0.0))
-    assert tr == pytest.approx(0.2 * math.log(0.3 / 0.05), abs=0.011)
-    rpy[:, 0] = math.radians(3)                            # tilted: never rejected
-    assert metrics.disturbance_rejection_time(t, v, rpy, 1.0, (0.1, 0.0)) is None
+    tr = metrics.disturbance_rejection_time(t, v, rpy, 0.9, 1.0, 0.1)
+    s_star = 0.2 * math.log(0.3 * 0.2 * (math.exp(0.1 / 0.2) - 1) / (0.05 * 0.1))   # mean over [s - W, s]
+    assert tr == pytest.approx(s_star, abs=0.011)
+    rpy[t > 1.0, 0] = math.radians(1.5)                    # left 1.5 deg more tilted: never rejected
+    assert metrics.disturbance_rejection_time(t, v, rpy, 0.9, 1.0, 0.1) is None
 
 
 def test_survived_impulse_search():

@@ -62,7 +62,7 @@ def test_lipm_swing_offset_at_step_duration_0_2s():
     cfg = load_config("lipm3d")
     model = float(com_swing_offset(T, cfg["foot_spacing_m"] + 2 * cfg["r_y_m"],
                                    pendulum_constant(cfg["g_mps2"], cfg["com_height_m"])))
-    measured = metrics.com_swing_offset(log.t, log.com, COMMANDS["forward"], window_s=2 * T)
+    measured = metrics.com_swing_per_cycle(log.t, log.com, COMMANDS["forward"])["median_m"]
     print(f"\nlipm3d CoM swinging offset at T = 0.2 s: measured {1e3 * measured:.2f} mm, "
           f"model {1e3 * model:.2f} mm, thesis 6.6 mm")
     assert 0.3 * model < measured < 3.0 * model

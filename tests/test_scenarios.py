@@ -64,14 +64,15 @@ def test_specs_follow_the_config():
 # ------------------------------------------------------------------ figures on a known signal
 def test_figures_apply_the_design_definitions_to_the_ground_truth():
     """Walking 0.1 m/s forward with a 6 mm lateral sway at T = 0.2 s; after a push ending at 5 s
-    the forward velocity error decays as 0.3 exp(-(t - 5)/0.2): speed, offset and (smoothed)
-    rejection time come out as the closed forms."""
+    the forward velocity error decays as 0.3 exp(-(t - 5)/0.2): speed, offset per cycle and
+    rejection time (DESIGN §7) come out as the closed forms."""
     dt, T = 0.005, 0.2
     t = np.arange(1, 2001) * dt
     te = np.clip(t - 5.0, 0.0, None)
     x = 0.1 * t + 0.3 * 0.2 * (1 - np.exp(-te / 0.2))       # integral of the velocity error
     y = 0.006 * np.sin(np.pi * t / T)
     com = np.column_stack([x, y, 0.26 + 0 * t])
+    v = np.gradient(com, t, axis=0)
     gt = scenarios.GroundTruth(t=t, com=com, torso_pos=com + [0, 0, 0.05], torso_rpy=np.zeros((len(t), 3)))
     sc = {"command": [0.1, 0.0, 0.0], "push": {"t_s": 4.9, "duration_s": 0.1, "body": "torso",
                                                "force_N": [10.0, 0.0, 0.0]}}
@@ -79,38 +80,40 @@ def test_figures_apply_the_design_definitions_to_the_ground_truth():
     # the displacement includes the push's 0.06 m over the 8 s steady window
     assert f["speed_mps"] == pytest.approx(0.1 + 0.06 * (1 - math.exp(-25)) / (t[-1] - 2.0), rel=1e-3)
     assert f["gait_cycle_s"] == pytest.approx(2 * T, abs=0.005)
-    assert f["com_swing_offset_m"] == pytest.approx(0.006, rel=0.03)
-    assert f["com_swing_offset_nominal_m"] == pytest.approx(0.006, rel=0.03)
-    # raw: the sway velocity (0.006 * pi / 0.2 = 0.094 m/s) never stays inside the 0.05 m/s band
-    assert f["rejection_time_raw_s"] is None
-    # over one gait cycle the sway averages out: the decay alone, 0.2 ln(0.3 / 0.05), to the
-    # resolution of the 0.4 s moving mean
-    assert f["rejection_time_smoothed_s"] == pytest.approx(0.2 * math.log(0.3 / 0.05), abs=0.12)
-    assert f["rejection_time_relative_s"] == pytest.approx(0.2 * math.log(0.3 / 0.05), abs=0.12)
+    assert f["swing_realised"] is True
+    assert f["com_swing_offset_m"] == f["com_swing_median_m"] == pytest.approx(0.006, rel=0.01)
+    assert f["com_swing_max_m"] == pytest.approx(0.006, rel=0.01)
+    assert f["drift_cm_per_m"] == pytest.approx(0.0, abs=0.2) and f["heading_change_deg"] == 0.0
+    # the cycle-averaged velocity error 0.3 exp(-s/0.2) averaged over the 0.4 s before s falls
+    # below 0.05 m/s at s = 0.2 ln(0.3 * 0.2 (exp(0.4 / 0.2) - 1) / (0.05 * 0.4)) (closed form), to one sample
+    s_star = 0.2 * math.log(0.3 * 0.2 * (math.exp(0.4 / 0.2) - 1) / (0.05 * 0.4))
+    assert f["rejection_time_s"] == pytest.approx(s_star, abs=0.011)
     assert not f["fell"] and f["samples"] == len(t)
-    # a walk that leans the torso by 3 deg throughout: the definition as written (tilt < 2 deg)
-    # is never met, the variant relative to the unpushed walk still is
+    # a walk that leans the torso by 3 deg throughout: the pre-push mean is 3 deg, still rejected
     gt.torso_rpy[:, 1] = math.radians(3.0)
-    f = scenarios.figures(gt, sc, T)
-    assert f["rejection_time_smoothed_s"] is None
-    assert f["rejection_time_relative_s"] == pytest.approx(0.2 * math.log(0.3 / 0.05), abs=0.12)
-    # a push that leaves the torso 3 deg more tilted is never rejected
-    gt.torso_rpy[t > 5.0, 1] = math.radians(6.0)
-    assert scenarios.figures(gt, sc, T)["rejection_time_relative_s"] is None
+    assert scenarios.figures(gt, sc, T)["rejection_time_s"] == pytest.approx(s_star, abs=0.011)
+    # a push that leaves the torso 1.5 deg more tilted is never rejected
+    gt.torso_rpy[t > 5.0, 1] = math.radians(4.5)
+    assert scenarios.figures(gt, sc, T)["rejection_time_s"] is None
+    assert metrics.disturbance_rejection_time(t, v, np.zeros((len(t), 3)), 4.9, 5.0, 2 * T) == \
+        pytest.approx(s_star, abs=0.011)
 
 
 def test_gait_cycle_is_the_measured_sway_period_not_the_nominal_one():
     """A sway of period 0.53 s (steps of 0.265 s, slower than a nominal 0.2 s) on a sideward
-    drift: the measured cycle is 0.53 s, and only a moving mean over it leaves the sway's true
-    half peak-to-peak (8 mm); 2 x 0.2 s keeps part of the sway in the mean."""
+    drift: the measured cycle is 0.53 s, the per-cycle half peak-to-peak is the sway's 8 mm
+    (plus the drift within a cycle), and the thesis's figure is withheld: the step was not realised."""
     t = np.arange(1, 4001) * 0.005
-    y = 0.008 * np.sin(2 * np.pi * t / 0.53) + 0.02 * t
+    y = 0.008 * np.sin(2 * np.pi * t / 0.53) + 0.002 * t
     com = np.column_stack([0.05 * t, y, 0 * t])
     assert scenarios.gait_cycle_s(t, com) == pytest.approx(0.53, abs=0.005)
     f = scenarios.figures(scenarios.GroundTruth(t, com, com, np.zeros((len(t), 3))),
                           {"command": [0.05, 0.0, 0.0]}, 0.2)
-    assert f["com_swing_offset_m"] == pytest.approx(0.008, rel=0.03)
-    assert abs(f["com_swing_offset_nominal_m"] - 0.008) > 0.001
+    assert f["com_swing_median_m"] == pytest.approx(0.008, rel=0.05)
+    assert f["swing_realised"] is False and f["com_swing_offset_m"] is None
+    # the drift: 0.002 m/s across at 0.05 m/s along = 4 cm/m (the sway averages out over the
+    # 0.5 s at either end to about 1 mm over 1 m)
+    assert f["drift_cm_per_m"] == pytest.approx(4.0, abs=0.15)
     # no periodic sway: no cycle
     assert scenarios.gait_cycle_s(t, np.column_stack([t, 0.01 * t, 0 * t])) is None
 
@@ -143,12 +146,10 @@ def test_short_batch_run_writes_table_csv_plots_with_metrics_figures(tmp_path, c
         t, com, pos, rpy = log.t[m], log.com[m], log.torso_pos[m], log.torso_rpy[m]
         cmd = spec.scenario["command"]
         assert row["speed_mps"] == metrics.walking_speed(t, pos, cmd)
-        assert row["gait_cycle_s"] == scenarios.gait_cycle_s(t, com, **cfg["gait_cycle"])
-        # (a 3 s run is too short to measure the cycle: the window falls back to 2 x step duration)
-        window = row["gait_cycle_s"] or 2 * spec.step_duration_s
-        assert row["com_swing_offset_m"] == metrics.com_swing_offset(t, com, cmd, window_s=window)
-        assert row["com_swing_offset_nominal_m"] == metrics.com_swing_offset(t, com, cmd,
-                                                                             window_s=2 * spec.step_duration_s)
+        sw = metrics.com_swing_per_cycle(t, com, cmd, cfg["gait_cycle"], nominal_cycle_s=2 * spec.step_duration_s)
+        assert row["gait_cycle_s"] == sw["cycle_s"]
+        assert row["com_swing_median_m"] == sw["median_m"] and row["com_swing_offset_m"] == sw["offset_m"]
+        assert row["drift_cm_per_m"] == metrics.drift(t, pos, rpy, cmd)["drift_cm_per_m"]
         assert row["fell"] == (log.fallen is not None)
         assert row["fall_time_s"] == log.fallen == metrics.fall_time(log.t, log.torso_pos, log.torso_rpy)
         assert row["sim_s"] == pytest.approx(SHORT_S) and row["samples"] == int(round(SHORT_S / 0.005))
@@ -160,11 +161,9 @@ def test_short_batch_run_writes_table_csv_plots_with_metrics_figures(tmp_path, c
             assert row["push_impulse_Ns"] == pytest.approx(np.linalg.norm(p["force_N"]) * p["duration_s"])
             v = np.gradient(com, t, axis=0)
             end = p["t_s"] + p["duration_s"]
-            assert row["rejection_time_raw_s"] == metrics.disturbance_rejection_time(t, v, rpy, end, cmd)
-            assert row["rejection_time_smoothed_s"] == metrics.disturbance_rejection_time(
-                t, v, rpy, end, cmd, smooth_window_s=window)
-            assert row["rejection_time_relative_s"] == scenarios.rejection_time_relative(
-                t, v, rpy, p["t_s"], end, window, cfg["rejection_pre_s"])
+            if sw["cycle_s"]:
+                assert row["rejection_time_s"] == metrics.disturbance_rejection_time(
+                    t, v, rpy, p["t_s"], end, sw["cycle_s"], cfg["rejection_pre_s"])
             # the central difference is the CoM velocity the simulator reports, to ~mm/s
             assert np.abs(v[1:-1] - log.com_vel[m][1:-1]).max() < 0.01
 
@@ -183,7 +182,7 @@ def test_graph_mode_gives_the_batch_figures_bit_for_bit(ros_domain, tmp_path):
     fg = dict(g.figures)
     fb = dict(b.figures)
     assert fg == fb
-    assert fb["speed_mps"] is not None and fb["com_swing_offset_m"] is not None
+    assert fb["speed_mps"] is not None
     moved = b.gt.torso_pos[-1, 0] - b.gt.torso_pos[0, 0]
     assert moved > 0.02, "the robot did not walk: the comparison would be vacuous"
     assert "lockstep timeouts 0" in (tmp_path / "logs" / "bridge.log").read_text()

@@ -40,26 +40,41 @@ def read_ground_truth(bag_dir: str) -> dict:
             continue
         ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
         if m.topic == "/ground_truth/odom":
-            p = msg.pose.pose.position
-            odom[ns] = (p.x, p.y, p.z)
+            p, q = msg.pose.pose.position, msg.pose.pose.orientation
+            odom[ns] = (p.x, p.y, p.z, q.w, q.x, q.y, q.z)
         else:
             com[ns] = (msg.point.x, msg.point.y, msg.point.z)
     stamps = sorted(set(odom) & set(com))
     if len(stamps) < 2:
         raise BagError(f"{bag_dir}: fewer than 2 ground-truth samples")
-    return {"t": np.array(stamps) * 1e-9, "torso_pos": np.array([odom[s] for s in stamps]),
+    od = np.array([odom[s] for s in stamps])
+    w, x, y, z = od[:, 3], od[:, 4], od[:, 5], od[:, 6]
+    rpy = np.column_stack([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                           np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)),
+                           np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))])
+    return {"t": np.array(stamps) * 1e-9, "torso_pos": od[:, :3], "torso_rpy": rpy,
             "com": np.array([com[s] for s in stamps]), "events": events}
 
 
-def report(bag_dir: str, command) -> dict:
+def report(bag_dir: str, command, step_duration_s: float = 0.5 * metrics.THESIS_CYCLE_S) -> dict:
+    """The run's figures (metrics.py). command: (vx, vy[, wz]); step_duration_s: the nominal step,
+    whose cycle (2 x) the measured one is checked against (the thesis's 0.2 s by default)."""
     gt = read_ground_truth(bag_dir)
-    cmd = np.asarray(command, dtype=float)
+    cmd = np.zeros(3)
+    c = np.asarray(command, dtype=float).reshape(-1)
+    cmd[:len(c)] = c
     out = {"sim_s": float(gt["t"][-1] - gt["t"][0])}
     falls = [e for e in gt["events"] if e.name == "fall"]
     out["fell"] = bool(falls)
-    if np.linalg.norm(cmd) > 0:
-        out["speed_mps"] = metrics.walking_speed(gt["t"], gt["torso_pos"], cmd)
-    out["com_swing_offset_m"] = metrics.com_swing_offset(gt["t"], gt["com"], cmd)
+    moving = np.linalg.norm(cmd[:2]) > 0
+    if moving:
+        try:
+            out["speed_mps"] = metrics.walking_speed(gt["t"], gt["torso_pos"], cmd)
+        except ValueError:          # shorter than the 2 s steady start
+            out["speed_mps"] = None
+    out.update(metrics.drift(gt["t"], gt["torso_pos"], gt["torso_rpy"], cmd))
+    out["swing"] = metrics.com_swing_per_cycle(gt["t"], gt["com"], cmd if moving else (1.0, 0.0),
+                                               nominal_cycle_s=2 * step_duration_s)
     out["pushes"] = sum(1 for e in gt["events"] if e.name == "push")
     return out
 
@@ -67,19 +82,43 @@ def report(bag_dir: str, command) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Figures (DESIGN.md §7) of a recorded walking run.")
     ap.add_argument("bag", help="rosbag2 bag directory")
-    ap.add_argument("--command", nargs=2, type=float, default=(0.0, 0.0), metavar=("VX", "VY"),
-                    help="the commanded velocity [m/s] (direction of the speed figure)")
+    ap.add_argument("--command", nargs="+", type=float, default=(0.0, 0.0), metavar="V",
+                    help="the command: VX VY [WZ] [m/s, m/s, rad/s] (direction of the speed figure)")
+    ap.add_argument("--step-duration", type=float, default=0.5 * metrics.THESIS_CYCLE_S,
+                    help="nominal step duration [s]: the CoM swinging offset is the thesis's figure only "
+                         "where the measured cycle is within 5 %% of twice this (default 0.2 s, the thesis's)")
+    ap.add_argument("--gait", default=None, help="the gait that walked: its configured step duration is "
+                    "the nominal one (overrides --step-duration)")
     a = ap.parse_args(argv)
+    if a.gait is not None:
+        from .scenarios import default_step_duration
+        a.step_duration = default_step_duration(a.gait)
+    if len(a.command) not in (2, 3):
+        ap.error("--command takes VX VY [WZ]")
     try:
-        r = report(a.bag, a.command)
+        r = report(a.bag, a.command, a.step_duration)
     except BagError as e:
         print(f"bag_report: {e}", file=sys.stderr)
         return 1
     print(f"run: {r['sim_s']:.2f} s of sim time, {'FELL' if r['fell'] else 'no fall'}, {r['pushes']} push(es)")
     if "speed_mps" in r:
-        print(f"walking speed along the command: {100 * r['speed_mps']:.2f} cm/s "
-              f"(commanded {100 * float(np.linalg.norm(a.command)):.1f} cm/s)")
-    print(f"CoM swinging offset: {1000 * r['com_swing_offset_m']:.2f} mm")
+        sp = "— (run shorter than the 2 s steady start)" if r["speed_mps"] is None else f"{100 * r['speed_mps']:.2f} cm/s"
+        print(f"walking speed along the command: {sp} "
+              f"(commanded {100 * float(np.linalg.norm(a.command[:2])):.1f} cm/s)")
+    if r["drift_cm_per_m"] is not None:
+        print(f"drift: {r['drift_cm_per_m']:.2f} cm per m walked ({100 * r['perp_m']:+.1f} cm over "
+              f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
+    else:
+        print(f"heading change beyond the command: {r['heading_change_deg']:+.2f} deg")
+    sw = r["swing"]
+    if sw["median_m"] is None:
+        print("CoM swinging offset: — (no periodic sway found after the 2 s steady start)")
+    else:
+        nominal = 2 * a.step_duration
+        print(f"CoM swinging offset: {1000 * sw['median_m']:.2f} mm median, {1000 * sw['max_m']:.2f} mm max over "
+              f"{sw['cycles']} measured cycles of {sw['cycle_s']:.3f} s "
+              f"({'within' if sw['realised'] else 'NOT within'} 5 % of {nominal:.2f} s"
+              f"{'' if sw['realised'] else ': the step was not realised, not the thesis figure'})")
     return 0
 
 

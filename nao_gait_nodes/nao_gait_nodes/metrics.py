@@ -16,9 +16,11 @@ import numpy as np
 STEADY_START_S = 2.0        # walking speed / swing: the steady window starts 2 s after the start
 FALL_TORSO_Z_M = 0.2        # fall: torso height below 0.2 m ...
 FALL_TILT_DEG = 45.0        # ... or tilt above 45 deg
-REJECT_VEL_TOL_MPS = 0.05   # disturbance rejection: |v_com - v_cmd| <= 0.05 m/s ...
-REJECT_TILT_DEG = 2.0       # ... and tilt below 2 deg ...
-REJECT_HOLD_S = 0.5         # ... for 0.5 s
+REJECT_VEL_TOL_MPS = 0.05   # disturbance rejection: cycle-mean CoM velocity within 0.05 m/s of the pre-push mean ...
+REJECT_TILT_DEG = 1.0       # ... and cycle-mean tilt within 1 deg of the pre-push mean, both for one cycle
+REJECT_PRE_S = 1.0          # ... the pre-push means over the 1 s before the push
+CYCLE_TOLERANCE = 0.05      # CoM swinging offset: only where the measured cycle is within 5 % of 0.4 s
+THESIS_CYCLE_S = 0.4        # the thesis's step duration 0.2 s: a gait cycle (two steps) of 0.4 s
 SURVIVE_WINDOW_S = 3.0      # survived impulse: no fall within 3 s
 PUSH_DURATION_S = 0.1       # survived impulse: a 0.1 s push
 
@@ -96,26 +98,176 @@ def fall_time(t, torso_pos, torso_rpy) -> Optional[float]:
     return float(np.asarray(t)[np.argmax(f)]) if f.any() else None
 
 
-def disturbance_rejection_time(t, com_vel, torso_rpy, push_end_s: float, command,
-                               smooth_window_s: float = 0.0) -> Optional[float]:
-    """From the end of a push until the CoM velocity stays within 0.05 m/s of the commanded
-    velocity and the torso tilt below 2 deg for 0.5 s [s]; None if that never happens.
-
-    smooth_window_s: optional moving mean of the CoM velocity (0 = the raw velocity, the
-    definition as written; walking sways the CoM, so pass one gait cycle when walking)."""
+def trailing_mean(t, x, window_s: float) -> np.ndarray:
+    """Mean of x over the window_s before each sample (shrinking at the start): "averaged over one
+    cycle" that has just ended."""
     t = np.asarray(t, float)
+    x = np.asarray(x, float)
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    lo = np.searchsorted(t, t - window_s, side="right")
+    hi = np.arange(1, len(t) + 1)
+    lo = np.minimum(lo, hi - 1)
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def gait_cycle_s(t, com, t_start: float = STEADY_START_S, detrend_s: float = 2.0,
+                 max_cycle_s: float = 2.0, peak_fraction: float = 0.8,
+                 min_correlation: float = 0.3, min_sway_m: float = 0.0005) -> Optional[float]:
+    """The measured gait cycle (two steps, DESIGN §7) [s]: the lag of the first autocorrelation
+    peak of the lateral (world y) CoM in steady walking (from t_start), after removing its drift
+    (moving mean over detrend_s; half of that is dropped at both ends). The first local maximum
+    after the first zero crossing that reaches peak_fraction of the highest within max_cycle_s is
+    taken (multiples of the cycle correlate about as well). None if there is no periodic sway
+    (the detrended sway's standard deviation is below min_sway_m [m], or that peak's normalised
+    autocorrelation is below min_correlation)."""
+    t = np.asarray(t, float)
+    m = t >= t[0] + t_start
+    if m.sum() < 10:
+        return None
+    tt = t[m]
+    y = np.asarray(com, float)[m, 1]
+    x = y - moving_mean(tt, y, detrend_s)
+    keep = (tt >= tt[0] + detrend_s / 2) & (tt <= tt[-1] - detrend_s / 2)
+    x = x[keep]
+    dt = float(np.median(np.diff(tt)))
+    n = len(x)
+    if n < 10:
+        return None
+    x = x - x.mean()
+    if x.std() < min_sway_m:
+        return None
+    ac = np.correlate(x, x, mode="full")[n - 1:]
+    if ac[0] <= 0:
+        return None
+    ac = ac / (ac[0] * (n - np.arange(n)) / n)       # unbiased, normalised to ac[0] = 1
+    neg = np.flatnonzero(ac < 0)
+    hi = min(n - 1, int(round(max_cycle_s / dt)))
+    if not len(neg) or int(neg[0]) >= hi:
+        return None
+    lo = int(neg[0])
+    seg = ac[lo:hi + 1]
+    peaks = [i for i in range(1, len(seg) - 1) if seg[i] >= seg[i - 1] and seg[i] >= seg[i + 1]
+             and seg[i] >= peak_fraction * seg.max()]
+    if not peaks or seg[peaks[0]] < min_correlation:
+        return None
+    k = lo + peaks[0]
+    a, b, c = ac[k - 1], ac[k], ac[k + 1]             # parabolic refinement of the peak
+    den = a - 2 * b + c
+    return float((k + (0.5 * (a - c) / den if den != 0 else 0.0)) * dt)
+
+
+def gait_cycles(t, com, cycle_s: float, t_start: float = STEADY_START_S):
+    """The individual gait cycles of steady walking: [(t_begin, t_end), ...] between consecutive
+    upward crossings of the lateral (world y) CoM through its moving mean over ``cycle_s``
+    (the measured cycle, :func:`gait_cycle_s`). Crossings closer than half a cycle are merged
+    (the first one is kept), so servo chatter near the mean does not split a cycle."""
+    t = np.asarray(t, float)
+    m = t >= t[0] + t_start
+    tt = t[m]
+    y = np.asarray(com, float)[m, 1]
+    if len(tt) < 3:
+        return []
+    e = y - moving_mean(tt, y, cycle_s)
+    k = (tt >= tt[0] + cycle_s / 2) & (tt <= tt[-1] - cycle_s / 2)
+    idx = np.flatnonzero(k[1:] & k[:-1] & (e[:-1] < 0) & (e[1:] >= 0)) + 1
+    ups = []
+    for i in idx:
+        if not ups or tt[i] - ups[-1] >= 0.5 * cycle_s:
+            ups.append(float(tt[i]))
+    return list(zip(ups[:-1], ups[1:]))
+
+
+def com_swing_per_cycle(t, com, command=(1.0, 0.0), cycle_config: Optional[dict] = None,
+                        nominal_cycle_s: float = THESIS_CYCLE_S, t_start: float = STEADY_START_S) -> dict:
+    """CoM swinging offset (DESIGN §7): for each measured gait cycle of steady walking, half the
+    peak-to-peak of the lateral CoM about its mean over that cycle; the median over the cycles and
+    the largest. Lateral = perpendicular to the commanded direction (world y for forward walking
+    and standing). ``realised``: the measured cycle is within 5 % of ``nominal_cycle_s`` (0.4 s,
+    the thesis's step duration 0.2 s); the thesis's figure is ``offset_m`` only then (else None:
+    the step was not realised; ``median_m`` is still given).
+
+    Returns {"cycle_s" (autocorrelation), "cycles" (count), "cycle_median_s" (per-cycle
+    durations), "median_m", "max_m", "realised", "offset_m"}; values None where no cycle was found."""
+    out = {"cycle_s": None, "cycles": 0, "cycle_median_s": None, "median_m": None, "max_m": None,
+           "realised": False, "offset_m": None}
+    t = np.asarray(t, float)
+    com = np.asarray(com, float)
+    if len(t) < 10:
+        return out
+    cyc = gait_cycle_s(t, com, t_start=t_start, **(cycle_config or {}))
+    out["cycle_s"] = cyc
+    if cyc is None:
+        return out
+    d = np.asarray(command, dtype=float)[:2]
+    n = float(np.hypot(*d))
+    u = d / n if n > 0 else np.array([1.0, 0.0])
+    lat = com[:, :2] @ np.array([-u[1], u[0]])
+    offs, durs = [], []
+    for a, b in gait_cycles(t, com, cyc, t_start):
+        k = (t >= a) & (t < b)
+        if k.sum() < 3:
+            continue
+        offs.append(0.5 * (lat[k].max() - lat[k].min()))
+        durs.append(b - a)
+    if not offs:
+        return out
+    out.update(cycles=len(offs), cycle_median_s=float(np.median(durs)), median_m=float(np.median(offs)),
+               max_m=float(np.max(offs)))
+    out["realised"] = bool(abs(cyc - nominal_cycle_s) <= CYCLE_TOLERANCE * nominal_cycle_s)
+    out["offset_m"] = out["median_m"] if out["realised"] else None
+    return out
+
+
+def drift(t, torso_pos, torso_rpy, command) -> dict:
+    """Drift (DESIGN §7) of a run: the torso's displacement perpendicular to the commanded
+    direction divided by the distance walked along it [cm per m] (straight commands only, else
+    None), and the heading change over the run [deg] minus the commanded turn (wz x duration).
+    Position and heading at either end = the torso's averaged over the first / last 0.5 s (the
+    torso sways and wobbles in yaw every step); the commanded turn is taken over the same span. Returns {"along_m", "perp_m", "drift_cm_per_m", "heading_change_deg"}."""
+    t = np.asarray(t, float)
+    p = np.asarray(torso_pos, float)[:, :2]
+    yaw = np.unwrap(np.asarray(torso_rpy, float)[:, 2])
+    cmd = np.asarray(command, float)
+    wz = float(cmd[2]) if len(cmd) > 2 else 0.0
+    w = 0.5
+    first, last = t <= t[0] + w, t >= t[-1] - w
+    dpsi = float(yaw[last].mean() - yaw[first].mean()) - wz * float(t[last].mean() - t[first].mean())
+    out = {"along_m": None, "perp_m": None, "drift_cm_per_m": None, "heading_change_deg": math.degrees(dpsi)}
+    n = float(np.hypot(*cmd[:2]))
+    if n > 0 and wz == 0.0:
+        u = cmd[:2] / n
+        dp = p[last].mean(axis=0) - p[first].mean(axis=0)
+        along, perp = float(dp @ u), float(dp @ np.array([-u[1], u[0]]))
+        out.update(along_m=along, perp_m=perp,
+                   drift_cm_per_m=100.0 * abs(perp) / along if along > 0 else None)
+    return out
+
+
+def disturbance_rejection_time(t, com_vel, torso_rpy, push_t_s: float, push_end_s: float, cycle_s: float,
+                               pre_s: float = REJECT_PRE_S) -> Optional[float]:
+    """Disturbance rejection time (DESIGN §7) [s]: from the end of the push until the CoM velocity
+    averaged over one measured gait cycle (``cycle_s``) is within 0.05 m/s of its mean over the
+    ``pre_s`` (1 s) before the push, and the torso tilt averaged over one cycle is within 1 deg of
+    its pre-push mean, and both stay so for one cycle. The averages are over the cycle that ends
+    at each instant. None if that never happens before the run ends, or there is no pre-push
+    stretch."""
+    t = np.asarray(t, float)
+    pre = (t >= push_t_s - pre_s) & (t < push_t_s)
+    if pre.sum() < 2 or not (cycle_s and cycle_s > 0):
+        return None
     v = np.asarray(com_vel, float)[:, :2]
-    if smooth_window_s > 0:
-        v = np.column_stack([moving_mean(t, v[:, i], smooth_window_s) for i in range(2)])
-    cmd = np.asarray(command, float)[:2]
-    ok = (np.linalg.norm(v - cmd, axis=1) <= REJECT_VEL_TOL_MPS) & \
-         (tilt_rad(torso_rpy) < math.radians(REJECT_TILT_DEG))
+    tilt = tilt_rad(torso_rpy)
+    v_ref, tilt_ref = v[pre].mean(axis=0), tilt[pre].mean()
+    vm = np.column_stack([trailing_mean(t, v[:, i], cycle_s) for i in range(2)])
+    tm = trailing_mean(t, tilt, cycle_s)
+    ok = (np.linalg.norm(vm - v_ref, axis=1) <= REJECT_VEL_TOL_MPS) & \
+         (np.abs(tm - tilt_ref) <= math.radians(REJECT_TILT_DEG))
     start = None
     for i in np.flatnonzero(t >= push_end_s):
         if ok[i]:
             if start is None:
                 start = t[i]
-            if t[i] - start >= REJECT_HOLD_S:
+            if t[i] - start >= cycle_s:
                 return float(start - push_end_s)
         else:
             start = None
@@ -146,17 +298,19 @@ def survived_impulse(run_push: Callable[[float], object], impulses_Ns: Iterable[
 
 
 def summary(log, step_duration_s: Optional[float] = None) -> dict:
-    """Walking speed, CoM swing offset and fall for a WalkLog of a constant command."""
+    """Walking speed, drift, CoM swing per measured cycle and fall for a WalkLog of a constant command."""
     out = {"fallen": log.fallen, "sim_s": log.sim_s, "wall_s": log.wall_s,
            "real_time_factor": log.sim_s / log.wall_s if log.wall_s > 0 else float("nan")}
     moving = np.hypot(*log.command[:2]) > 0
-    try:
-        if moving:
+    out["speed_mps"] = None
+    if moving:
+        try:
             out["speed_mps"] = walking_speed(log.t, log.torso_pos, log.command)
-        if step_duration_s:
-            out["com_swing_offset_m"] = com_swing_offset(
-                log.t, log.com, log.command if moving else (1.0, 0.0), window_s=2 * step_duration_s)
-    except ValueError:            # too short (e.g. it fell early): no steady window
-        out.setdefault("speed_mps", None)
-        out.setdefault("com_swing_offset_m", None)
+        except ValueError:        # too short (e.g. it fell early): no steady window
+            pass
+    if len(log.t) > 1:
+        out.update(drift(log.t, log.torso_pos, log.torso_rpy, log.command))
+    sw = com_swing_per_cycle(log.t, log.com, log.command if moving else (1.0, 0.0),
+                             nominal_cycle_s=2 * step_duration_s if step_duration_s else THESIS_CYCLE_S)
+    out.update({f"swing_{k}": v for k, v in sw.items()})
     return out

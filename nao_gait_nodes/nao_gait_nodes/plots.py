@@ -103,11 +103,12 @@ def com_sway(results, path: Path, dpi: int, window_s=(6.0, 8.0)) -> Optional[Pat
         W = _cycle(r)
         mean = metrics.moving_mean(t, lat, W)
         m = _window(t, t0, t1)
-        off = r.figures["com_swing_offset_m"]
+        off = r.figures["com_swing_median_m"]
         ax.plot(t[m], 1e3 * lat[m], color=_color(g), label="lateral CoM")
         ax.plot(t[m], 1e3 * mean[m], "k--", lw=1, label=f"moving mean over the measured gait cycle ({W:.3f} s)")
         ax.set_ylabel("lateral CoM [mm]")
-        offs = "—" if off is None else f"{1e3 * off:.2f} mm"
+        offs = "—" if off is None else (f"{1e3 * off:.2f} mm (per-cycle median"
+                                        f"{'' if r.figures['swing_realised'] else '; step not realised'})")
         ax.set_title(f"{g}: nominal step duration {T:.2f} s (cycle {2 * T:.2f} s), measured cycle {W:.3f} s, "
                      f"cmd ({cmd[0]:.3f}, {cmd[1]:.3f}) m/s, swinging offset {offs}{_fell_note(r)}", fontsize=10)
         ax.grid(True, alpha=0.3)
@@ -170,8 +171,9 @@ def zmp_cop(results, path: Path, dpi: int, window_s=(6.0, 8.0)) -> Optional[Path
 
 
 def push_velocity(results, path: Path, dpi: int, window_s=(-1.0, 3.0)) -> Optional[Path]:
-    """Per gait: CoM vx, vy (raw and over one gait cycle) against command ± 0.05 m/s, and the
-    torso tilt against 2 deg: the three conditions of the rejection time (DESIGN §7)."""
+    """Per gait: CoM vx, vy (raw and averaged over the gait cycle before each instant) against the
+    pre-push mean ± 0.05 m/s, and the torso tilt against its pre-push mean ± 1 deg: the
+    conditions of the rejection time (DESIGN §7, metrics.disturbance_rejection_time)."""
     runs = {g: r for g, r in _by(results, "push").items() if r.spec.scenario.get("push")}
     if not runs:
         return None
@@ -183,24 +185,25 @@ def push_velocity(results, path: Path, dpi: int, window_s=(-1.0, 3.0)) -> Option
         t = r.gt.t
         m = (t >= tp + window_s[0]) & (t <= tp + window_s[1])
         tr = t[m] - tp
-        marks = [(r.figures.get(k), st, lab) for k, st, lab in
-                 (("rejection_time_raw_s", ":", "raw"), ("rejection_time_smoothed_s", "--", "smoothed"),
-                  ("rejection_time_relative_s", "-.", "relative"))]
+        marks = [(r.figures.get("rejection_time_s"), "--", "DESIGN §7")]
+        pre = (t >= tp - metrics.REJECT_PRE_S) & (t < tp)
         for axis, ax in enumerate(row[:2]):
             name = "xy"[axis]
-            cmd = float(r.spec.scenario["command"][axis])
             v = r.gt.com_vel[:, axis]
-            vs = metrics.moving_mean(t, v, _cycle(r))
+            cmd = float(v[pre].mean()) if pre.any() else float(r.spec.scenario["command"][axis])
+            vs = metrics.trailing_mean(t, v, _cycle(r))
             ax.fill_between(tr, cmd - metrics.REJECT_VEL_TOL_MPS, cmd + metrics.REJECT_VEL_TOL_MPS,
-                            color="tab:green", alpha=0.15, label="command ± 0.05 m/s")
+                            color="tab:green", alpha=0.15, label="pre-push mean ± 0.05 m/s")
             ax.plot(tr, v[m], color=_color(g), lw=1, label=f"CoM v{name}")
             ax.plot(tr, vs[m], "k-", lw=1.5, label=f"over the gait cycle ({_cycle(r):.3f} s)")
             ax.set_ylabel(f"CoM v{name} [m/s]")
         tilt = np.degrees(metrics.tilt_rad(r.gt.torso_rpy))
         row[2].plot(tr, tilt[m], color=_color(g), lw=1, label="torso tilt")
         W = _cycle(r)
-        row[2].plot(tr, metrics.moving_mean(t, tilt, W)[m], "k-", lw=1.5, label=f"over the gait cycle ({W:.3f} s)")
-        row[2].axhline(metrics.REJECT_TILT_DEG, color="tab:green", ls="-", lw=1, label="2 deg limit")
+        row[2].plot(tr, metrics.trailing_mean(t, tilt, W)[m], "k-", lw=1.5, label=f"over the gait cycle ({W:.3f} s)")
+        tilt0 = float(tilt[pre].mean()) if pre.any() else 0.0
+        row[2].fill_between(tr, tilt0 - metrics.REJECT_TILT_DEG, tilt0 + metrics.REJECT_TILT_DEG,
+                            color="tab:green", alpha=0.15, label="pre-push mean ± 1 deg")
         row[2].set_ylabel("torso tilt [deg]")
         for ax in row:
             ax.axvspan(0, dur, color="tab:red", alpha=0.2,
@@ -214,8 +217,8 @@ def push_velocity(results, path: Path, dpi: int, window_s=(-1.0, 3.0)) -> Option
         row[1].set_title(f"{g}: rejection time {txt}{_fell_note(r)}", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time after the push start [s]")
-    fig.suptitle("CoM velocity and torso tilt around the push (push run); rejection needs all within "
-                 "their bands for 0.5 s")
+    fig.suptitle("CoM velocity and torso tilt around the push (push run); rejection needs the cycle "
+                 "averages within their bands for one cycle")
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)

@@ -50,9 +50,10 @@ RECORDED_TOPICS = ("/ground_truth/com", "/ground_truth/odom", "/events")   # gra
 DIRECTIONS = ("forward", "sideward", "in_place")
 CSV_FIELDS = ("gait", "scenario", "mode", "command_vx_mps", "command_vy_mps", "command_wz_radps",
               "step_duration_s", "duration_s", "sim_s", "samples", "fell", "fall_time_s", "speed_mps",
-              "gait_cycle_s", "com_swing_offset_m", "com_swing_offset_nominal_m",
+              "gait_cycle_s", "com_swing_offset_m", "com_swing_median_m", "com_swing_max_m", "swing_realised",
+              "drift_cm_per_m", "heading_change_deg",
               "push_t_s", "push_force_N", "push_duration_s", "push_impulse_Ns",
-              "rejection_time_raw_s", "rejection_time_smoothed_s", "rejection_time_relative_s",
+              "rejection_time_s",
               "wall_s", "real_time_factor")
 
 
@@ -191,118 +192,42 @@ def _none_if_short(fn, *a, **kw):
         return None
 
 
-def gait_cycle_s(t, com, t_start: float = metrics.STEADY_START_S, detrend_s: float = 2.0,
-                 max_cycle_s: float = 2.0, peak_fraction: float = 0.8,
-                 min_correlation: float = 0.3, min_sway_m: float = 0.0005) -> Optional[float]:
-    """The measured gait cycle (two steps) [s]: the lag of the first autocorrelation peak of the
-    lateral (world y) CoM in steady walking (from t_start), after removing its drift (moving
-    mean over detrend_s; half of that is dropped at both ends). The first local maximum after
-    the first zero crossing that reaches peak_fraction of the highest within max_cycle_s is
-    taken (multiples of the cycle correlate about as well). None if there is no periodic sway
-    (the detrended sway's standard deviation is below min_sway_m [m], or that peak's normalised
-    autocorrelation is below min_correlation).
-
-    The gaits do not all step at their nominal step duration: lipm3d's Algorithm 1 and
-    walk2014's FSR support switching lengthen the steps, so a moving mean over 2 x the nominal
-    duration keeps part of the sway (and the swing offset is off)."""
-    t = np.asarray(t, float)
-    m = t >= t[0] + t_start
-    if m.sum() < 10:
-        return None
-    tt = t[m]
-    y = np.asarray(com, float)[m, 1]
-    x = y - metrics.moving_mean(tt, y, detrend_s)
-    keep = (tt >= tt[0] + detrend_s / 2) & (tt <= tt[-1] - detrend_s / 2)
-    x = x[keep]
-    dt = float(np.median(np.diff(tt)))
-    n = len(x)
-    if n < 10:
-        return None
-    x = x - x.mean()
-    if x.std() < min_sway_m:
-        return None
-    ac = np.correlate(x, x, mode="full")[n - 1:]
-    if ac[0] <= 0:
-        return None
-    ac = ac / (ac[0] * (n - np.arange(n)) / n)       # unbiased, normalised to ac[0] = 1
-    neg = np.flatnonzero(ac < 0)
-    hi = min(n - 1, int(round(max_cycle_s / dt)))
-    if not len(neg) or int(neg[0]) >= hi:
-        return None
-    lo = int(neg[0])
-    seg = ac[lo:hi + 1]
-    peaks = [i for i in range(1, len(seg) - 1) if seg[i] >= seg[i - 1] and seg[i] >= seg[i + 1]
-             and seg[i] >= peak_fraction * seg.max()]
-    if not peaks or seg[peaks[0]] < min_correlation:
-        return None
-    k = lo + peaks[0]
-    a, b, c = ac[k - 1], ac[k], ac[k + 1]             # parabolic refinement of the peak
-    den = a - 2 * b + c
-    return float((k + (0.5 * (a - c) / den if den != 0 else 0.0)) * dt)
-
-
-def rejection_time_relative(t, com_vel, torso_rpy, push_t_s: float, push_end_s: float, window_s: float,
-                            pre_s: float) -> Optional[float]:
-    """Disturbance rejection time relative to the robot's own unpushed walking [s] (a variant
-    of DESIGN §7, not its definition): from the end of the push until, for 0.5 s, the CoM
-    velocity averaged over one gait cycle (window_s) is within 0.05 m/s of its mean over the
-    pre_s before the push, and the torso tilt averaged over one gait cycle is within 2 deg of
-    its mean over the same pre-push stretch. None if never, or if there is no pre-push stretch.
-
-    Why: walking rolls the torso by 2-4 deg every step and leans it by 1.5-2.7 deg, and a gait
-    may walk slower than commanded, so the definition as written (raw tilt < 2 deg, velocity
-    near the command) is not met even without a push. The hold logic is
-    metrics.disturbance_rejection_time's, fed with the smoothed velocity (command = the
-    pre-push mean) and, as roll, the tilt deviation."""
-    t = np.asarray(t, float)
-    pre = (t >= push_t_s - pre_s) & (t < push_t_s)
-    if pre.sum() < 2:
-        return None
-    v = np.column_stack([metrics.moving_mean(t, np.asarray(com_vel, float)[:, i], window_s) for i in range(2)])
-    tilt = metrics.moving_mean(t, metrics.tilt_rad(torso_rpy), window_s)
-    dev = np.abs(tilt - tilt[pre].mean())
-    rpy = np.column_stack([dev, np.zeros_like(dev), np.zeros_like(dev)])
-    return metrics.disturbance_rejection_time(t, v, rpy, push_end_s, v[pre].mean(axis=0))
+gait_cycle_s = metrics.gait_cycle_s   # one implementation (metrics.py); the old name kept
 
 
 def figures(gt: GroundTruth, scenario: dict, step_duration_s: float, cycle_config: Optional[dict] = None,
-            rejection_pre_s: float = 1.0) -> dict:
-    """The DESIGN §7 figures of one run (metrics.py) from its ground truth.
+            rejection_pre_s: float = metrics.REJECT_PRE_S) -> dict:
+    """The DESIGN §7 figures of one run from its ground truth, all computed by metrics.py.
 
     speed_mps: walking_speed along the command (None in place); gait_cycle_s: the measured gait
-    cycle (:func:`gait_cycle_s`; 2 x step_duration_s if none is found); com_swing_offset_m with a
-    moving mean over that measured cycle, com_swing_offset_nominal_m over 2 x step_duration_s;
-    rejection times (push scenarios) from the end of the push, raw and with the CoM velocity
-    averaged over the measured cycle; None = the condition was not met before the run ended.
-    cycle_config: keyword arguments of :func:`gait_cycle_s` (scenarios.yaml ``gait_cycle``).
-    rejection_time_relative_s: :func:`rejection_time_relative` with rejection_pre_s [s] (a variant)."""
+    cycle (metrics.gait_cycle_s); CoM swing per measured cycle (metrics.com_swing_per_cycle):
+    com_swing_median_m / com_swing_max_m always, com_swing_offset_m only where the measured cycle
+    is within 5 % of 2 x step_duration_s (swing_realised); drift (metrics.drift); push runs:
+    rejection_time_s (metrics.disturbance_rejection_time over the measured cycle), None = not
+    met before the run ended. cycle_config: keyword arguments of metrics.gait_cycle_s
+    (scenarios.yaml ``gait_cycle``)."""
     cmd = np.asarray(scenario["command"], float)
     moving = float(np.hypot(*cmd[:2])) > 0
     out = {"fell": gt.fall_time_s is not None, "fall_time_s": gt.fall_time_s,
            "sim_s": float(gt.t[-1]) if len(gt.t) else 0.0, "samples": int(len(gt.t)),
            "speed_mps": None, "gait_cycle_s": None, "com_swing_offset_m": None,
-           "com_swing_offset_nominal_m": None,
-           "rejection_time_raw_s": None, "rejection_time_smoothed_s": None, "rejection_time_relative_s": None}
+           "com_swing_median_m": None, "com_swing_max_m": None, "swing_realised": False,
+           "drift_cm_per_m": None, "heading_change_deg": None, "rejection_time_s": None}
     if len(gt.t) < 2:
         return out
     if moving:
         out["speed_mps"] = _none_if_short(metrics.walking_speed, gt.t, gt.torso_pos, cmd)
-    cycle = gait_cycle_s(gt.t, gt.com, **(cycle_config or {}))
-    out["gait_cycle_s"] = cycle
-    window = cycle if cycle is not None else 2 * step_duration_s
-    lateral_of = cmd if moving else (1.0, 0.0)
-    out["com_swing_offset_m"] = _none_if_short(metrics.com_swing_offset, gt.t, gt.com, lateral_of, window_s=window)
-    out["com_swing_offset_nominal_m"] = _none_if_short(metrics.com_swing_offset, gt.t, gt.com, lateral_of,
-                                                       window_s=2 * step_duration_s)
+    d = metrics.drift(gt.t, gt.torso_pos, gt.torso_rpy, cmd)
+    out["drift_cm_per_m"], out["heading_change_deg"] = d["drift_cm_per_m"], d["heading_change_deg"]
+    sw = metrics.com_swing_per_cycle(gt.t, gt.com, cmd if moving else (1.0, 0.0), cycle_config,
+                                     nominal_cycle_s=2 * step_duration_s)
+    out.update(gait_cycle_s=sw["cycle_s"], com_swing_offset_m=sw["offset_m"], com_swing_median_m=sw["median_m"],
+               com_swing_max_m=sw["max_m"], swing_realised=sw["realised"])
     p = scenario.get("push")
-    if p:
-        end = float(p["t_s"]) + float(p["duration_s"])
-        v = gt.com_vel
-        out["rejection_time_raw_s"] = metrics.disturbance_rejection_time(gt.t, v, gt.torso_rpy, end, cmd)
-        out["rejection_time_smoothed_s"] = metrics.disturbance_rejection_time(
-            gt.t, v, gt.torso_rpy, end, cmd, smooth_window_s=window)
-        out["rejection_time_relative_s"] = rejection_time_relative(
-            gt.t, v, gt.torso_rpy, float(p["t_s"]), end, window, rejection_pre_s)
+    if p and sw["cycle_s"]:
+        out["rejection_time_s"] = metrics.disturbance_rejection_time(
+            gt.t, gt.com_vel, gt.torso_rpy, float(p["t_s"]), float(p["t_s"]) + float(p["duration_s"]),
+            sw["cycle_s"], rejection_pre_s)
     return out
 
 
@@ -325,14 +250,14 @@ class RunResult:
                 "duration_s": sc["duration_s"], "sim_s": f["sim_s"], "samples": f["samples"],
                 "fell": f["fell"], "fall_time_s": f["fall_time_s"], "speed_mps": f["speed_mps"],
                 "gait_cycle_s": f["gait_cycle_s"], "com_swing_offset_m": f["com_swing_offset_m"],
-                "com_swing_offset_nominal_m": f["com_swing_offset_nominal_m"],
+                "com_swing_median_m": f["com_swing_median_m"], "com_swing_max_m": f["com_swing_max_m"],
+                "swing_realised": f["swing_realised"], "drift_cm_per_m": f["drift_cm_per_m"],
+                "heading_change_deg": f["heading_change_deg"],
                 "push_t_s": p["t_s"] if p else None,
                 "push_force_N": " ".join(repr(x) for x in p["force_N"]) if p else None,
                 "push_duration_s": p["duration_s"] if p else None,
                 "push_impulse_Ns": float(np.linalg.norm(p["force_N"])) * p["duration_s"] if p else None,
-                "rejection_time_raw_s": f["rejection_time_raw_s"],
-                "rejection_time_smoothed_s": f["rejection_time_smoothed_s"],
-                "rejection_time_relative_s": f["rejection_time_relative_s"],
+                "rejection_time_s": f["rejection_time_s"],
                 "wall_s": self.wall_s, "real_time_factor": rtf}
 
 
@@ -615,7 +540,7 @@ def read_csv(path: Path) -> List[dict]:
                     d[k] = None
                 elif k in ("gait", "scenario", "mode", "push_force_N"):
                     d[k] = v
-                elif k == "fell":
+                elif k in ("fell", "swing_realised"):
                     d[k] = v == "True"
                 elif k == "samples":
                     d[k] = int(v)
@@ -683,32 +608,34 @@ def results_markdown(results: List[RunResult], cfg: dict, command_line: str, swe
         return f"{r.wall_s:.1f} s for {r.figures['sim_s']:.1f} s, RTF {r.figures['sim_s'] / r.wall_s:.2f} [{_fmt(t)}]"
     L.append("| elapse time, forward run (wall s, real-time factor) [thesis: Simscape s] | "
              + " | ".join(elapse(g) for g in gaits) + " |")
-    L.append("| CoM swinging offset at T = 0.2 s [mm] (sway run) | " + " | ".join(
-        cell(g, "sway", "com_swing_offset_m", 1000, 2, "com_swing_offset_mm") for g in gaits) + " |")
-    L.append("| (same, moving mean over 2 x 0.2 s, the nominal cycle) [mm] | " + " | ".join(
-        cell(g, "sway", "com_swing_offset_nominal_m", 1000, 2, None) for g in gaits) + " |")
-    L.append("| (measured gait cycle in the sway run [s]; nominal 0.40) | " + " | ".join(
-        _fmt(by[(g, "sway")].figures["gait_cycle_s"], 1, 3) if (g, "sway") in by else "not run" for g in gaits) + " |")
-    L.append("| disturbance rejection time, raw CoM velocity [s] (push run) | " + " | ".join(
-        cell(g, "push", "rejection_time_raw_s", 1, 2, "rejection_time_s") for g in gaits) + " |")
-    L.append("| disturbance rejection time, CoM velocity over one gait cycle [s] | " + " | ".join(
-        cell(g, "push", "rejection_time_smoothed_s", 1, 2, None) for g in gaits) + " |")
-    L.append("| disturbance rejection time relative to the unpushed walk [s] (variant, see below) | "
-             + " | ".join(cell(g, "push", "rejection_time_relative_s", 1, 2, None) for g in gaits) + " |")
+    L.append("| CoM swinging offset at T = 0.2 s [mm] (sway run; median over the measured cycles, only where the cycle is within 5 % of 0.4 s) | "
+             + " | ".join(cell(g, "sway", "com_swing_offset_m", 1000, 2, "com_swing_offset_mm") for g in gaits) + " |")
+    L.append("| (sway run: per-cycle median / max [mm], measured cycle [s], step realised) | " + " | ".join(
+        (f"{_fmt(by[(g, 'sway')].figures['com_swing_median_m'], 1000)} / {_fmt(by[(g, 'sway')].figures['com_swing_max_m'], 1000)}, "
+         f"{_fmt(by[(g, 'sway')].figures['gait_cycle_s'], 1, 3)} s, {'yes' if by[(g, 'sway')].figures['swing_realised'] else 'no'}")
+        if (g, "sway") in by else "not run" for g in gaits) + " |")
+    L.append("| drift of the forward run [cm/m], heading change [deg] | " + " | ".join(
+        f"{_fmt(by[(g, 'forward')].figures['drift_cm_per_m'])}, {_fmt(by[(g, 'forward')].figures['heading_change_deg'])}"
+        if (g, "forward") in by else "not run" for g in gaits) + " |")
+    L.append("| drift of the sideward run [cm/m], heading change [deg] | " + " | ".join(
+        f"{_fmt(by[(g, 'sideward')].figures['drift_cm_per_m'])}, {_fmt(by[(g, 'sideward')].figures['heading_change_deg'])}"
+        if (g, "sideward") in by else "not run" for g in gaits) + " |")
+    L.append("| disturbance rejection time (DESIGN §7) [s] (push run) | " + " | ".join(
+        cell(g, "push", "rejection_time_s", 1, 2, "rejection_time_s") for g in gaits) + " |")
     L += ["", "## All runs", "",
           "| gait | scenario | command (vx, vy) [m/s] | T [s] | push | sim [s] | fell | speed [cm/s] "
-          "| gait cycle [s] | CoM swing [mm] (2T window) | rejection raw / smoothed / relative [s] | wall [s] | RTF |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| drift [cm/m], heading [deg] | gait cycle [s] | CoM swing median / max [mm] | rejection [s] | wall [s] | RTF |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         row = r.row()
         push = (f"{row['push_impulse_Ns']:.2f} N s at {row['push_t_s']:.2f} s" if row["push_t_s"] is not None else "—")
         L.append(f"| {row['gait']} | {row['scenario']} | ({row['command_vx_mps']:.3f}, {row['command_vy_mps']:.3f}) "
                  f"| {row['step_duration_s']:.2f} | {push} | {row['sim_s']:.2f} "
                  f"| {_fmt(row['fall_time_s'])} | {_fmt(row['speed_mps'], 100)} "
+                 f"| {_fmt(row['drift_cm_per_m'])}, {_fmt(row['heading_change_deg'])} "
                  f"| {_fmt(row['gait_cycle_s'], 1, 3)} "
-                 f"| {_fmt(row['com_swing_offset_m'], 1000)} ({_fmt(row['com_swing_offset_nominal_m'], 1000)}) "
-                 f"| {_fmt(row['rejection_time_raw_s'])} / {_fmt(row['rejection_time_smoothed_s'])} "
-                 f"/ {_fmt(row['rejection_time_relative_s'])} "
+                 f"| {_fmt(row['com_swing_median_m'], 1000)} / {_fmt(row['com_swing_max_m'], 1000)} "
+                 f"| {_fmt(row['rejection_time_s'])} "
                  f"| {row['wall_s']:.1f} | {row['real_time_factor']:.2f} |")
     if sweep:
         L += ["", "## Sweeps", "", sweep_markdown(sweep)]
@@ -721,18 +648,18 @@ def results_markdown(results: List[RunResult], cfg: dict, command_line: str, swe
           f"- sway: {sc['sway']['direction']} at {sc['sway'].get('speed_scale', 1.0)} x the forward command "
           f"with step duration {sc['sway']['step_duration_s']} s for every gait (zmp_preview: "
           "footsteps.step_duration_s; lipm3d, walk2014: step_duration_s).",
-          "- CoM swinging offset: half the peak-to-peak lateral CoM about its moving mean over one gait "
-          "cycle, from 2 s to the end (metrics.com_swing_offset). The window is the measured gait cycle "
-          "(first autocorrelation peak of the lateral CoM, scenarios.gait_cycle_s); the value with the "
-          "nominal window 2 x step duration is given beside it. lipm3d (Algorithm 1) and walk2014 (FSR "
-          "support switching) step slower than their nominal step duration.",
-          "- Disturbance rejection time: from the end of the push until |v_CoM - v_cmd| <= 0.05 m/s and "
-          "tilt < 2 deg for 0.5 s (metrics.disturbance_rejection_time). v_CoM = central difference of the "
-          "5 ms ground-truth CoM. \"raw\": as written; \"smoothed\": v_CoM averaged over the measured gait cycle. "
-          "\"relative\" (a variant, not DESIGN §7): the cycle-averaged v_CoM within 0.05 m/s of its mean over "
-          f"the {cfg['rejection_pre_s']} s before the push and the cycle-averaged tilt within 2 deg of its pre-push "
-          "mean, for 0.5 s (scenarios.rejection_time_relative): while walking, the torso rolls 2-4 deg every step "
-          "and leans 1.5-2.7 deg, so raw tilt < 2 deg for 0.5 s does not happen even without a push.",
+          "- CoM swinging offset (metrics.com_swing_per_cycle): from 2 s on, for each measured gait cycle "
+          "(between upward crossings of the lateral CoM through its moving mean over the measured cycle, "
+          "metrics.gait_cycles), half the peak-to-peak lateral CoM; the median over the cycles and the "
+          "largest. The cycle is measured (first autocorrelation peak of the lateral CoM, "
+          "metrics.gait_cycle_s); the thesis's figure is given only where it is within 5 % of 0.4 s.",
+          "- Drift (metrics.drift): displacement perpendicular to the command / distance along it over "
+          "the whole run, and the heading change (yaw over the last 0.5 s minus the first 0.5 s).",
+          "- Disturbance rejection time (metrics.disturbance_rejection_time, DESIGN §7): from the end of "
+          "the push until the CoM velocity averaged over one measured gait cycle is within 0.05 m/s of its "
+          f"mean over the {cfg['rejection_pre_s']} s before the push and the cycle-averaged torso tilt within "
+          "1 deg of its pre-push mean, both holding for one cycle. v_CoM = central difference of the 5 ms "
+          "ground-truth CoM.",
           "- Elapse time: wall-clock seconds of the simulation on this machine (2 shared cores), with the "
           "real-time factor (sim s / wall s); the thesis's numbers are Simscape seconds for its own run.",
           "- Plots: com_topview.png, com_sway.png, zmp_cop.png, push_velocity.png."]

@@ -45,23 +45,18 @@ scenarios:
     # at_fraction: push start as a fraction of the run (0.5 = mid-run, 10 s of 20 s); or t_s [s]
     push: {at_fraction: 0.5, body: torso, force_N: [0.0, 8.0, 0.0], duration_s: 0.1}
 
-# Disturbance rejection (DESIGN §7) on the CoM velocity. The CoM velocity is the central
-# difference (numpy.gradient) of the 5 ms ground-truth CoM, the same in batch and graph mode
-# (/ground_truth/com carries no velocity). "raw": the definition as written; "smoothed": the
-# velocity averaged over one gait cycle (2 step durations; a walking CoM sways sideways at
-# ±0.1 m/s, more than the 0.05 m/s band, so the raw definition is rarely met while walking).
-# The moving-mean window of the CoM swinging offset and of the smoothed CoM velocity is the
-# measured gait cycle (scenarios.gait_cycle_s: first autocorrelation peak of the lateral CoM);
-# lipm3d and walk2014 step slower than their nominal step duration. Its settings:
+# Disturbance rejection (DESIGN §7) on the CoM velocity: the central difference (numpy.gradient)
+# of the 5 ms ground-truth CoM, the same in batch and graph mode (/ground_truth/com carries no
+# velocity). The gait cycle of the CoM swinging offset and of the rejection time is measured
+# (metrics.gait_cycle_s: first autocorrelation peak of the lateral CoM). Its settings:
 gait_cycle:
   detrend_s: 2.0          # the lateral CoM's drift: its moving mean over this [s]
   max_cycle_s: 2.0        # longest cycle looked for [s]
   peak_fraction: 0.8      # the first autocorrelation peak reaching this share of the highest
   min_correlation: 0.3    # below this normalised autocorrelation there is no periodic sway (None)
   min_sway_m: 0.0005      # ... nor below this standard deviation of the detrended lateral CoM [m]
-# A variant beside the definition (scenarios.rejection_time_relative): velocity and tilt, both
-# averaged over one gait cycle, back within 0.05 m/s / 2 deg of their means over this long
-# before the push [s] (walking itself tilts the torso by more than 2 deg).
+# Disturbance rejection (DESIGN §7, metrics.disturbance_rejection_time): the pre-push means are
+# taken over this long before the push [s].
 rejection_pre_s: 1.0
 ground_truth_period_s: 0.005    # the bridge's ground-truth period (period_mid_s); batch samples the same instants
 
