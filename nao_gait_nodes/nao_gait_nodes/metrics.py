@@ -64,28 +64,6 @@ def moving_mean(t, x, window_s: float) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo)
 
 
-def com_swing_offset(t, com, command=(1.0, 0.0), window_s: float = 0.4,
-                     t_start: float = STEADY_START_S) -> float:
-    """Half the peak-to-peak lateral CoM excursion about its moving mean in steady walking [m].
-
-    Lateral = perpendicular to the commanded direction (y for forward walking, x for sideward).
-    window_s: the moving-mean window, one gait cycle (two steps; 0.4 s at the thesis's step
-    duration 0.2 s)."""
-    d = np.asarray(command, dtype=float)[:2]
-    n = float(np.hypot(*d))
-    u = d / n if n > 0 else np.array([1.0, 0.0])
-    lat = np.array([-u[1], u[0]])
-    m = _steady(t, t_start)
-    tt = np.asarray(t, float)[m]
-    y = np.asarray(com, float)[m, :2] @ lat
-    e = y - moving_mean(tt, y, window_s)
-    # drop half a window at both ends, where the moving mean is one-sided
-    k = (tt >= tt[0] + window_s / 2) & (tt <= tt[-1] - window_s / 2)
-    if k.sum() < 2:
-        raise ValueError("steady window shorter than the moving-mean window")
-    return float(0.5 * (e[k].max() - e[k].min()))
-
-
 def fell(torso_pos, torso_rpy) -> np.ndarray:
     """Per sample: torso height below 0.2 m or tilt above 45 deg."""
     z = np.atleast_2d(np.asarray(torso_pos, float))[:, 2]
