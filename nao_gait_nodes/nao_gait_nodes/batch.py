@@ -42,10 +42,16 @@ class WalkLog:
     effort: np.ndarray         # (n, 26) servo torques [N m]
     q_err: np.ndarray          # (n, 26) joint target - measured position [rad]
     q_cmd: np.ndarray          # (n, 26) joint targets sent to the servos [rad]
+    joint_vel: np.ndarray      # (n, 26) measured joint velocities [rad/s]
     fallen: Optional[float]
     command: np.ndarray        # (3,)
     wall_s: float = 0.0
     scenario: dict = field(default_factory=dict)
+    #: the servo model of the run (sim.servos, model/motors.py), per joint in JOINT_NAMES order:
+    #: torque ceiling tau_s [N m] and speed w_0 [rad/s] of the torque-speed line
+    servo_tau_s: Optional[np.ndarray] = None
+    servo_w0: Optional[np.ndarray] = None
+    motor_model: str = ""
 
     @property
     def sim_s(self) -> float:
@@ -70,6 +76,12 @@ def _check_scenario(sc: dict) -> dict:
         raise ValueError(f"scenario command must be (vx, vy, wz), got {sc['command']!r}")
     if not (float(sc["duration_s"]) > 0):
         raise ValueError(f"scenario duration_s must be > 0, got {sc['duration_s']!r}")
+    sched = sc.get("command_changes")
+    if sched is not None:
+        rows = np.asarray(sched, dtype=float)
+        if rows.ndim != 2 or rows.shape[1] != 4 or not np.all(np.isfinite(rows)) or np.any(np.diff(rows[:, 0]) < 0):
+            raise ValueError("scenario command_changes must be rows [t_s, vx, vy, wz] with increasing t_s, "
+                             f"got {sched!r}")
     p = sc.get("push")
     if p is not None:
         for k in ("t_s", "body", "force_N", "duration_s"):
@@ -111,13 +123,16 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     every = max(1, int(cfg["log_every_n"]))
     rows = {k: [] for k in ("t", "com", "com_vel", "torso_pos", "torso_rpy", "com_ref", "zmp_ref",
                             "cop", "l_sole", "r_sole", "l_sole_ref", "r_sole_ref", "support", "tau_virt",
-                            "effort", "q_err", "q_cmd")}
+                            "effort", "q_err", "q_cmd", "joint_vel")}
+    changes = [(int(round(r[0] / dt)), r[1:]) for r in (sc.get("command_changes") or [])]
     fallen = None
     pred = None
     wall0 = time.perf_counter()
     ref = None
     for k in range(n_total):
         plan = None
+        while changes and k >= changes[0][0]:          # a live command, as /cmd_vel gives it
+            planner.set_command(*changes.pop(0)[1])
         if smt.is_planner_step(k):
             plan = planner.plan(k * dt, robot_state(sim.sensor_frame()), pred)
         if k % n_sm == 0:
@@ -151,12 +166,18 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["effort"].append(sim.joint_efforts())
             rows["q_err"].append(cmd_out.positions - sim.joint_positions())
             rows["q_cmd"].append(cmd_out.positions)
+            rows["joint_vel"].append(sim.joint_velocities())
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
                 if cfg["stop_on_fall"]:
                     break
     arr = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc, **arr)
+    from nao_sim_bridge import contract
+    lead = {contract.COUPLED_JOINT[0]: contract.COUPLED_JOINT[1]}
+    sv = [sim.servos[lead.get(j, j)] for j in contract.JOINT_NAMES]
+    return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc,
+                   servo_tau_s=np.array([x.tau_s for x in sv]), servo_w0=np.array([x.w_0 for x in sv]),
+                   motor_model=sim.motor_model, **arr)
 
 
 def main(argv=None) -> None:

@@ -275,6 +275,30 @@ def survived_impulse(run_push: Callable[[float], object], impulses_Ns: Iterable[
     return {"impulse_Ns": best, "impulse_Ns_per_kg": best / mass_kg, "tried": tried}
 
 
+def servo_saturation(effort, joint_vel, tau_s, w_0, names, torque_share: float = 0.98,
+                     speed_share: float = 0.95) -> list:
+    """Where the servos limit a run: per joint, the share of samples at the torque ceiling of the
+    DC motor's line (|tau| >= torque_share x tau_s (1 -/+ w / w_0) in the direction of the
+    torque, the force range sim.py sets each step) and at the speed limit (|w| >= speed_share x
+    w_0), and the peaks |tau| / tau_s and |w| / w_0. effort, joint_vel: (n, J); tau_s, w_0: (J,).
+    Returns rows {"joint", "torque_sat", "speed_sat", "peak_torque_ratio", "peak_speed_ratio"}
+    sorted by torque_sat + speed_sat, largest first."""
+    tau = np.asarray(effort, float)
+    w = np.asarray(joint_vel, float)
+    ts = np.asarray(tau_s, float)
+    w0 = np.asarray(w_0, float)
+    if tau.shape != w.shape or tau.shape[1:] != ts.shape or ts.shape != w0.shape:
+        raise ValueError("servo_saturation: effort/joint_vel (n, J) and tau_s/w_0 (J,) must agree")
+    up = ts * np.clip(1.0 - w / w0, 0.0, 1.0)
+    lo = ts * np.clip(1.0 + w / w0, 0.0, 1.0)
+    at_torque = ((tau > 0) & (tau >= torque_share * up)) | ((tau < 0) & (-tau >= torque_share * lo))
+    at_speed = np.abs(w) >= speed_share * w0
+    rows = [{"joint": n, "torque_sat": float(at_torque[:, j].mean()), "speed_sat": float(at_speed[:, j].mean()),
+             "peak_torque_ratio": float(np.abs(tau[:, j]).max() / ts[j]),
+             "peak_speed_ratio": float(np.abs(w[:, j]).max() / w0[j])} for j, n in enumerate(names)]
+    return sorted(rows, key=lambda r: -(r["torque_sat"] + r["speed_sat"]))
+
+
 def summary(log, step_duration_s: Optional[float] = None) -> dict:
     """Walking speed, drift, CoM swing per measured cycle and fall for a WalkLog of a constant command."""
     out = {"fallen": log.fallen, "sim_s": log.sim_s, "wall_s": log.wall_s,

@@ -15,3 +15,4 @@ scenario:
   command_at_s: 0.0          # time at which the command is given (standing before)
   duration_s: 5.0
   push: null                 # {t_s, body, force_N: [fx, fy, fz], duration_s}
+  command_changes: null      # live command changes, rows [t_s, vx, vy, wz] (as /cmd_vel), after `command`

@@ -16,7 +16,7 @@ r_x_m: 0.0                   # r_x: sagittal offset of the pendulum origin from 
 r_y_m: -0.0096
 eps_s: 1.0e-6                # epsilon of Algorithm 1 (|Δt_e| < eps)
 max_iterations: 50           # Algorithm 1 safety bound (it converges in a few)
-max_speed_x_mps: 0.3         # max forward speed (thesis / rUNSWift 0.3 m/s)
+max_speed_x_mps: 0.35        # max forward speed (thesis / rUNSWift 0.3 m/s; raised so the thesis's 32.50 cm/s is not clamped)
 max_speed_back_mps: 0.15     # max backward speed (B-Human 150 mm/s)
 max_speed_y_mps: 0.15        # max sideward speed
 max_turn_radps: 1.0          # max turn rate

@@ -8,7 +8,7 @@ step_duration_s: 0.25         # T: BASE_WALK_PERIOD (paper: 0.23-0.25 s; the the
 period_left_gain_s: 0.1       # T = T_base + 0.1 |left| / max_left: longer steps when side-stepping (paper)
 com_offset_x_m: 0.01          # COM_OFFSET: CoM kept 1 cm ahead of the body base / ankles (paper; B-Human torsoOffset 12 mm)
 foot_spacing_m: 0.10          # lateral distance of the sole centres (NAO hip spacing 100 mm)
-max_speed_x_mps: 0.3          # max forward speed (paper: 0.3 m/s)
+max_speed_x_mps: 0.35         # max forward speed (paper: 0.3 m/s; raised so the thesis's 32.77 cm/s is not clamped)
 max_speed_back_mps: 0.15
 max_speed_y_mps: 0.15         # max sideward speed
 max_turn_radps: 1.0
