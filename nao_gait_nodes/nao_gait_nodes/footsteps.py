@@ -42,6 +42,7 @@ CONFIG_DIR = Path(__file__).resolve().parent / "config"
 
 LEFT = 1
 RIGHT = -1
+STAND = 0          # Step.swing of a stand "step" (both feet down; see FootstepPlanner._next_step)
 
 
 def load_config(name: str, overrides: Optional[dict] = None) -> dict:
@@ -175,21 +176,35 @@ class FootstepPlanner:
         c = self.cfg
         if self._l0 is None:
             raise ValueError("FootstepPlanner.reset() must be called first")
+        standing = not self._steps or self._steps[-1].swing == STAND
         if self._steps:
             prev = self._steps[-1]
             k, t0 = prev.index + 1, prev.t_end
             frame, prev_disp = prev.frame, prev.disp
-            swing = -prev.swing
-            feet = {prev.swing: prev.to_pose, prev.support: prev.support_pose}
         else:
             k, t0 = 0, self._t_first
             frame, prev_disp = self._frame0, np.zeros(3)
+        if standing:
+            feet = ({LEFT: self._l0.copy(), RIGHT: self._r0.copy()} if not self._steps else
+                    {LEFT: prev.from_pose.copy(), RIGHT: prev.support_pose.copy()})
             # first swing: the foot on the side of the lateral/turning motion, else the left
-            side = np.sign(self._cmd[1]) or np.sign(self._cmd[2]) or LEFT
-            swing = int(side)
-            feet = {LEFT: self._l0.copy(), RIGHT: self._r0.copy()}
-        vx, vy, wz = self._cmd
+            swing = int(np.sign(self._cmd[1]) or np.sign(self._cmd[2]) or LEFT)
+            prev_disp = np.zeros(3)
+        else:
+            swing = -prev.swing
+            feet = {prev.swing: prev.to_pose, prev.support: prev.support_pose}
         T = self.T
+        # stop: a zero command once the feet stand side by side (the last step did not move the
+        # frame, or nothing was walked yet) gives stand "steps": both feet down, the ZMP to their
+        # midpoint over one step duration and held there (the preview controller brings the CoM
+        # to rest above it). A new command starts walking at the end of the current one.
+        if not np.any(self._cmd) and (standing or not np.any(prev.disp)):
+            step = Step(index=k, swing=STAND, t_start=t0, t_lift=t0 + T, t_end=t0 + T,
+                        from_pose=np.array(feet[LEFT], dtype=float), to_pose=np.array(feet[LEFT], dtype=float),
+                        support_pose=np.array(feet[RIGHT], dtype=float), frame=frame.copy(), disp=np.zeros(3))
+            self._steps.append(step)
+            return step
+        vx, vy, wz = self._cmd
         want = np.array([vx * T,
                          2.0 * vy * T if np.sign(vy) == swing else 0.0,
                          2.0 * wz * T if np.sign(wz) == swing else 0.0])
@@ -240,6 +255,8 @@ class FootstepPlanner:
         s = self.step_at(t)
         if s is None:
             return self._l0.copy(), self._r0.copy(), 0
+        if s.swing == STAND:
+            return s.from_pose.copy(), s.support_pose.copy(), 0
         if t < s.t_lift:
             swing_p, support = s.from_pose.copy(), 0
         else:
@@ -267,7 +284,8 @@ class FootstepPlanner:
         mid = 0.5 * (self.zmp_point(self._l0, LEFT) + self.zmp_point(self._r0, RIGHT))
         starts = np.array([s.t_start for s in steps])
         # support point of each step and the one before it
-        sup = [self.zmp_point(s.support_pose, s.support) for s in steps]
+        sup = [self.zmp_point(s.support_pose, s.support) if s.swing != STAND else
+               0.5 * (self.zmp_point(s.from_pose, LEFT) + self.zmp_point(s.support_pose, RIGHT)) for s in steps]
         for i, t in enumerate(ts):
             k = int(np.searchsorted(starts, t, side="right")) - 1
             if k < 0:
