@@ -132,3 +132,43 @@ class GaitGenerator(Protocol):
 
     def plan(self, t_s: float, state: RobotState) -> Plan:
         """Called every planner period; returns the trajectory from ``t_s`` on."""
+
+
+def feet_side_by_side(a, b, spacing_m: float, tol_m: float = 0.002, tol_rad: float = 0.01) -> bool:
+    """True if sole b stands beside sole a as in the standing stance: same yaw, no fore-aft
+    offset, lateral distance ``spacing_m`` (within tol). Poses (x, y, z, yaw)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    c, s = np.cos(a[3]), np.sin(a[3])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    fwd, lat = c * dx + s * dy, -s * dx + c * dy
+    dyaw = np.arctan2(np.sin(b[3] - a[3]), np.cos(b[3] - a[3]))
+    return abs(fwd) < tol_m and abs(abs(lat) - spacing_m) < tol_m and abs(dyaw) < tol_rad
+
+
+def settle_plan(t_s: float, horizon_s: float, dt_s: float, settle: dict, com_xy, com_height_m: float,
+                l_sole, r_sole, k_c: float) -> Plan:
+    """Stopping to a stand: both feet down (double support) and the CoM brought from its state at
+    the last hand-over to rest above ``com_xy`` along a quintic (minimum jerk, zero end velocity
+    and acceleration) over ``settle["duration_s"]``, then held; ZMP = c - c'' / k_c^2 (LIPM).
+
+    settle: {"t0": hand-over time [s], "pos": (2,) CoM [m], "vel": (2,) [m/s], "duration_s"}."""
+    n = max(int(round(horizon_s / dt_s)), 2)
+    t = t_s + np.arange(n) * dt_s
+    Ts = float(settle["duration_s"])
+    p1 = np.asarray(com_xy, float)
+    p0, v0 = np.asarray(settle["pos"], float), np.asarray(settle["vel"], float)
+    s = np.clip((t - float(settle["t0"])) / Ts, 0.0, 1.0)[:, None]
+    # quintic with p(0) = p0, p'(0) = v0 Ts, p''(0) = 0, p(1) = p1, p'(1) = p''(1) = 0 (in s)
+    d, v = p1 - p0, v0 * Ts
+    a3, a4, a5 = 10 * d - 6 * v, -15 * d + 8 * v, 6 * d - 3 * v
+    pos = p0 + v * s + a3 * s ** 3 + a4 * s ** 4 + a5 * s ** 5
+    vel = (v + 3 * a3 * s ** 2 + 4 * a4 * s ** 3 + 5 * a5 * s ** 4) / Ts
+    acc = (6 * a3 * s + 12 * a4 * s ** 2 + 20 * a5 * s ** 3) / Ts ** 2
+    inside = (s > 0) & (s < 1)
+    vel, acc = vel * inside, acc * inside
+    l_sole, r_sole = np.asarray(l_sole, float), np.asarray(r_sole, float)
+    h = com_height_m + 0.5 * (l_sole[2] + r_sole[2])
+    com = np.column_stack([pos, np.full(n, h)])
+    return Plan(t_s=t, com=com, zmp=pos - acc / k_c ** 2, dcm=pos + vel / k_c,
+                l_sole=np.tile(l_sole, (n, 1)), r_sole=np.tile(r_sole, (n, 1)), support=np.zeros(n),
+                com_vel=np.column_stack([vel, np.zeros(n)]), ankle_offset=np.zeros((n, 2)))

@@ -86,7 +86,7 @@ from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
-from .gait_api import Plan, RobotState, standing_plan
+from .gait_api import Plan, RobotState, feet_side_by_side, settle_plan, standing_plan
 
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
 
@@ -419,7 +419,7 @@ class Lipm3dGait:
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "min_step_duration_s",
                   "max_step_duration_s", "foot_spacing_m", "eps_s", "max_iterations", "horizon_s",
-                  "plan_dt_s", "plan_period_s")
+                  "plan_dt_s", "plan_period_s", "stop_settle_s", "stop_stance_tolerance_m")
         if c["closed_loop_source"] not in ("sensors", "predicted", "none"):
             raise ValueError(f"closed_loop_source must be sensors, predicted or none, got {c['closed_loop_source']!r}")
         if not 0.0 <= c["closed_loop_gain"] <= 1.0:
@@ -454,6 +454,7 @@ class Lipm3dGait:
         self._stand = {"l": l_sole.copy(), "r": r_sole.copy(), "com": np.array([mid[0], mid[1]]),
                        "t": float(state.t_s) if state is not None else 0.0}
         self._phase = None
+        self._settle = None
         self._cmd = np.zeros(3)
         self._bias = np.zeros(4)
         self._bias_t = None
@@ -476,11 +477,15 @@ class Lipm3dGait:
         if self._phase is None:
             if not np.any(self._cmd != 0):
                 return self._standing_plan(t_s)
+            self._settle = None
+            self._bias, self._bias_t = np.zeros(4), None       # a new walk: no tracking bias known yet
             self._phase = self._start_phase(t_s)
         ph = self._phase
         # hand-overs that are due
         guard = 0
         while t_s >= ph.t1 and guard < 20:
+            if self._stops_at_handover(ph):
+                return self._standing_plan(t_s)
             ph = self._next_phase(ph)
             guard += 1
         self._phase = ph
@@ -660,8 +665,32 @@ class Lipm3dGait:
             ph.swing_to = target
 
     # -- sampling ------------------------------------------------------------
+    def _stops_at_handover(self, ph: Phase) -> bool:
+        """Stop on a zero command: at a hand-over where the swing foot lands beside the support
+        foot in the standing stance, the walk ends; the CoM settles from its pendulum state to
+        rest above the feet's midpoint (gait_api.settle_plan over stop_settle_s)."""
+        if np.any(self._cmd != 0) or getattr(ph, "start", False):
+            return False
+        if getattr(ph, "v_aim", 0.0) != 0.0:          # the speed ramp has not reached zero yet
+            return False
+        if not feet_side_by_side(ph.foot, ph.swing_to, self.cfg["foot_spacing_m"],
+                                 tol_m=self.cfg["stop_stance_tolerance_m"], tol_rad=0.05):
+            return False
+        pos, vel = ph.com_world(ph.t1, self.k_c)
+        l, r = (ph.foot, ph.swing_to) if ph.side > 0 else (ph.swing_to, ph.foot)
+        l, r = np.array(l, float), np.array(r, float)
+        mid = 0.5 * (l[:2] + r[:2]) + _rot(l[3]) @ np.array([self.cfg["r_x_m"], 0.0])
+        self._stand = {"l": l, "r": r, "com": mid, "t": ph.t1}
+        self._settle = {"t0": ph.t1, "pos": np.asarray(pos, float), "vel": np.asarray(vel, float),
+                        "duration_s": self.cfg["stop_settle_s"]}
+        self._phase = None
+        return True
+
     def _standing_plan(self, t_s: float) -> Plan:
         st = self._stand
+        if self._settle is not None:
+            return settle_plan(t_s, self.cfg["horizon_s"], self.cfg["plan_dt_s"], self._settle, st["com"],
+                               self.cfg["com_height_m"], st["l"], st["r"], self.k_c)
         return standing_plan(t_s, self.cfg["horizon_s"], self.cfg["plan_dt_s"], st["com"],
                              self.cfg["com_height_m"], st["l"], st["r"])
 

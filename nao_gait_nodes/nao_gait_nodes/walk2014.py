@@ -48,6 +48,7 @@ import numpy as np
 from nao_sim_bridge.contract import FSR_CELLS, FSR_CELLS_LEFT
 
 from .gait_api import Plan, RobotState, standing_plan
+from .gait_api import feet_side_by_side, settle_plan
 from .lipm3d import _positive, _rot, _wrap, clamp_command, com_swing_offset, lift_profile, load_config, pendulum_constant, smooth_step
 
 N_LEFT_CELLS = len(FSR_CELLS_LEFT)
@@ -240,6 +241,7 @@ class Walk2014Gait:
         self._stand = {"l": l_sole.copy(), "r": r_sole.copy(), "com": 0.5 * (l_sole[:2] + r_sole[:2])}
         self._yaw0 = math.atan2(math.sin(l_sole[3]) + math.sin(r_sole[3]), math.cos(l_sole[3]) + math.cos(r_sole[3]))
         self._phase = None
+        self._settle = None
         self._cmd = np.zeros(3)
         self._step = np.zeros(3)
         self._t_last = None
@@ -273,12 +275,15 @@ class Walk2014Gait:
                 self.logic.update(0.0, 1.0, state.fsr, 1, dt)
             if not np.any(self._cmd != 0):
                 return self._standing_plan(t_s)
+            self._settle = None
             self._phase = self._start_phase(t_s)
         ph = self._phase
         if state is not None:
             switch = self.logic.update(t_s - ph.t0, ph.T, state.fsr, -ph.side, dt)
         else:
             switch = t_s - ph.t0 > self.cfg["switch_timeout_fraction"] * ph.T
+        if switch and self._stops_at_switch(ph, t_s):
+            return self._standing_plan(t_s)
         if switch:
             dur = t_s - ph.t0
             if len(self.switch_times) >= 2 and self.cfg["stride_uses_measured_period"]:
@@ -365,10 +370,35 @@ class Walk2014Gait:
                         yaw1=_wrap(new_support[3] + turn), lift_m=lift, sway_m=A, sway_res=res,
                         z_ground=float(new_support[2]), com_offset_x=self.cfg["com_offset_x_m"])
 
+    def _stops_at_switch(self, ph: W14Phase, t_s: float) -> bool:
+        """Stop on a zero command (Walk2014 STOPPING -> STANDING): at a support switch where the
+        ratcheted step speeds are zero and the swing foot stands beside the support foot, the
+        walk ends; the CoM settles to rest above the feet (gait_api.settle_plan)."""
+        if np.any(self._cmd != 0) or np.any(self._step != 0):
+            return False
+        sw = np.array(ph.swing(t_s), float)
+        sw[2] = ph.z_ground
+        if not feet_side_by_side(ph.support, sw, self.cfg["foot_spacing_m"],
+                                 tol_m=self.cfg["stop_stance_tolerance_m"], tol_rad=0.05):
+            return False
+        h = self.cfg["plan_dt_s"]
+        pos = np.asarray(ph.com_xy(np.array([t_s]))[0], float)
+        vel = (pos - np.asarray(ph.com_xy(np.array([t_s - h]))[0], float)) / h
+        l, r = (np.array(ph.support, float), sw) if ph.side > 0 else (sw, np.array(ph.support, float))
+        self._stand = {"l": l, "r": r, "com": 0.5 * (l[:2] + r[:2])}
+        self._yaw0 = math.atan2(math.sin(l[3]) + math.sin(r[3]), math.cos(l[3]) + math.cos(r[3]))
+        self._settle = {"t0": t_s, "pos": pos, "vel": vel, "duration_s": self.cfg["stop_settle_s"]}
+        self._phase = None
+        self.logic.reset()
+        return True
+
     # -- sampling ------------------------------------------------------------
     def _standing_plan(self, t_s: float) -> Plan:
         st = self._stand
         c_xy = st["com"] + _rot(self._yaw0) @ np.array([self.cfg["com_offset_x_m"], 0.0])
+        if self._settle is not None:
+            return settle_plan(t_s, self.cfg["horizon_s"], self.cfg["plan_dt_s"], self._settle, c_xy,
+                               self.cfg["com_height_m"], st["l"], st["r"], self.k_c)
         return standing_plan(t_s, self.cfg["horizon_s"], self.cfg["plan_dt_s"], c_xy,
                              self.cfg["com_height_m"], st["l"], st["r"])
 

@@ -40,4 +40,6 @@ max_innovation_mps: 0.05     # bound of the velocity innovation per plan
 double_support_height_m: 0.002
 horizon_s: 1.0               # length of each returned Plan
 plan_dt_s: 0.01              # sampling of the Plan
+stop_settle_s: 0.6           # ASSUMPTION: on a zero command, time to bring the CoM to rest above the feet (about two steps)
+stop_stance_tolerance_m: 0.015  # ASSUMPTION: the walk stops once the swing foot lands this close to the standing stance
 plan_period_s: 0.02          # how often plan() runs (the 20 ms planner tier, Honda paper): the bias filter's step

@@ -45,3 +45,5 @@ sway_scale: 1.0
 double_support_height_m: 0.002
 horizon_s: 1.0
 plan_dt_s: 0.01
+stop_settle_s: 0.6           # ASSUMPTION: on a zero command, time to bring the CoM to rest above the feet (about two steps)
+stop_stance_tolerance_m: 0.015  # ASSUMPTION: the walk stops once the swing foot stands this close to the standing stance
