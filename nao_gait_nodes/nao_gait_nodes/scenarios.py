@@ -96,9 +96,14 @@ def command_for(gait: str, scenario_name: str, cfg: dict, speed: Optional[float]
         raise ValueError(f"scenario {scenario_name!r}: direction must be one of {DIRECTIONS}, got {d!r}")
     if d == "in_place":
         return [0.0, 0.0, 0.0]
-    if gait not in cfg["commands"] or d not in cfg["commands"][gait]:
+    own = sc.get("commands") or {}
+    if gait in own:                       # the scenario's own speed for this gait (e.g. the thesis's)
+        base = float(own[gait])
+    elif gait not in cfg["commands"] or d not in cfg["commands"][gait]:
         raise ValueError(f"config commands.{gait}.{d} is missing")
-    v = float(cfg["commands"][gait][d]) * float(sc.get("speed_scale", 1.0)) if speed is None else float(speed)
+    else:
+        base = float(cfg["commands"][gait][d])
+    v = base * float(sc.get("speed_scale", 1.0)) if speed is None else float(speed)
     return [v, 0.0, 0.0] if d == "forward" else [0.0, v, 0.0]
 
 
@@ -597,6 +602,11 @@ def results_markdown(results: List[RunResult], cfg: dict, command_line: str, swe
         _fmt(cmd_of(g, "forward")[0] if cmd_of(g, "forward") else None, 100, 1) for g in gaits) + " |")
     L.append("| sideward speed [cm/s] | " + " | ".join(cell(g, "sideward", "speed_mps", 100, 2, "sideward_speed_cmps")
                                                      for g in gaits) + " |")
+    for scen, what, th_key in (("forward_thesis", "forward", "forward_speed_cmps"),
+                               ("sideward_thesis", "sideward", "sideward_speed_cmps")):
+        if any((g, scen) in by for g in gaits):
+            L.append(f"| {what} speed commanded at the thesis's speed [cm/s] | " + " | ".join(
+                cell(g, scen, "speed_mps", 100, 2, th_key) for g in gaits) + " |")
     L.append("| (sideward command [cm/s]) | " + " | ".join(
         _fmt(cmd_of(g, "sideward")[1] if cmd_of(g, "sideward") else None, 100, 1) for g in gaits) + " |")
 

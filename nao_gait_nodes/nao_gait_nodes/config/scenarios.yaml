@@ -3,7 +3,7 @@
 # Units: m, s, N. Every key can be overridden with --config FILE (same layout).
 
 gaits: [zmp_preview, lipm3d, walk2014]
-scenario_order: [forward, sideward, sway, push]
+scenario_order: [forward, sideward, forward_thesis, sideward_thesis, sway, push]
 
 # Commanded walk speeds per gait [m/s]. The thesis gives only the speeds it measured, not the
 # commands; these are commands each gait walks 20 s with on the simulated NAO (tests/
@@ -14,7 +14,7 @@ commands:
   lipm3d: {forward: 0.15, sideward: 0.05}
   walk2014: {forward: 0.15, sideward: 0.05}
 
-command_at_s: 0.5        # the robot stands this long before the command (as tests/test_gaits_walk.py)
+command_at_s: 0.0        # DESIGN §7: runs are commanded at t = 0 from the standing keyframe
 
 # Scenarios. direction: forward | sideward | in_place (command (0, 0, 0)).
 # step_duration_s: set for every gait through its own gait_config key (zmp_preview:
@@ -28,6 +28,18 @@ scenarios:
     push: null
   sideward:                # thesis: "Average sideward walking speed", 20 s (to the left, +y)
     direction: sideward
+    duration_s: 20.0
+    step_duration_s: null
+    push: null
+  forward_thesis:          # the thesis's measured forward speed as the command (issue 8 item 5)
+    direction: forward
+    commands: {zmp_preview: 0.2573, lipm3d: 0.3250, walk2014: 0.3277}
+    duration_s: 20.0
+    step_duration_s: null
+    push: null
+  sideward_thesis:         # the thesis's measured sideward speed as the command
+    direction: sideward
+    commands: {zmp_preview: 0.0730, lipm3d: 0.0992, walk2014: 0.1043}
     duration_s: 20.0
     step_duration_s: null
     push: null
