@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 5001480535
+    nanoseconds: 9550648386
   starting_time:
-    nanoseconds_since_epoch: 1797150579585073816
-  message_count: 9145
+    nanoseconds_since_epoch: 1797313144825350965
+  message_count: 9150
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 5
+      message_count: 10
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -344,9 +344,9 @@ rosbag2_bagfile_information:
   files:
     - path: push_standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797150579585073816
+        nanoseconds_since_epoch: 1797313144825350965
       duration:
-        nanoseconds: 5001480535
-      message_count: 9145
+        nanoseconds: 9550648386
+      message_count: 9150
   custom_data: ~
   ros_distro: jazzy
