@@ -25,7 +25,7 @@ gyro_lowpass_hz: 30.0         # first-order filter of the gyro before Δẋ = z_
 polygon_margin_m: 0.01
 # Realising the saturated torque τ_GR on a position-servoed ankle: an ankle-angle offset
 # δq = τ_GR_share / K_ankle (K_ankle: the ankle servo stiffness kp of the model [N m/rad]).
-ankle_stiffness_Nm_per_rad: null    # null = the model's actuator kp of LAnklePitch (60.46 in nao_v6.xml)
+ankle_stiffness_Nm_per_rad: null    # null = the MJCF's actuator kp of LAnklePitch (111.6 in nao_v6.xml, DS6 servo model; 60.46 with sim motor_model "urdf": set it then)
 ankle_offset_limit_rad: 0.15
 torque_ratio_single: 1.0      # share of τ_GR realised at the ankle in single support
 torque_ratio_double: 1.0      # in double support (split evenly over the two feet)
