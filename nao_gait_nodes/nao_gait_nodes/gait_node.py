@@ -19,16 +19,23 @@ import time
 import numpy as np
 from rclpy.node import Node
 
-from nao_sim_bridge.config_util import package_config
-from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
+from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
+from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
 from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_node, sensor_frame,
                         step_index)
 from .sync import StampSync
+from .gaits import GAITS
 from .tiers import PlannerTier, robot_state
 
 DEFAULTS = package_config(__file__, "gait_node")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "gait_node"))
+PARAM_RULES = {   # sanity bounds (a step outside 10 us..1 s is a typo), not model values
+    "gait": ParamRule(choices=tuple(GAITS)),
+    "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
+    "command_at_s": ParamRule(range=(0.0, 1e9)),
+}
 INPUTS = ("/joint_states_20ms", "/sensors/imu_20ms", "/sensors/fsr/cells_20ms")
 
 
@@ -43,7 +50,7 @@ def keyframe_soles(keyframe: str):
 class GaitNode(Node):
     def __init__(self):
         super().__init__("gait_planner")
-        p = self.p = declare_from_yaml(self, DEFAULTS)
+        p = self.p = declare_from_yaml(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS)
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")

@@ -15,9 +15,11 @@ from nao_sim_bridge.ros_util import declare_parameters_from, run_node  # noqa: F
 from .trajectory_codec import stamp_ns
 
 
-def declare_from_yaml(node, defaults: Dict[str, Any]) -> Dict[str, Any]:
-    """Declare every key of ``defaults`` as a parameter; return the values in effect."""
-    return declare_parameters_from(node, defaults)
+def declare_from_yaml(node, defaults: Dict[str, Any], rules=None,
+                      descriptions: Dict[str, str] | None = None) -> Dict[str, Any]:
+    """Declare every key of ``defaults`` as a parameter (read-only unless ``rules`` says
+    otherwise, described by ``descriptions``); return the values in effect."""
+    return declare_parameters_from(node, defaults, rules, descriptions)
 
 
 def optional_yaml(path: str) -> dict | None:

@@ -17,20 +17,26 @@ import time
 
 from rclpy.node import Node
 
-from nao_sim_bridge.config_util import package_config
-from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
+from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
+from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
 from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, run_node, step_index
 from .tiers import StateManagerTier
 
 DEFAULTS = package_config(__file__, "state_manager_node")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "state_manager_node"))
+PARAM_RULES = {   # sanity bounds (a period outside 10 us..1 s is a typo), not model values
+    "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
+    "dt_s": ParamRule(range=(1e-5, 1.0)),
+    "planner_dt_s": ParamRule(range=(1e-5, 1.0)),
+}
 
 
 class StateManagerNode(Node):
     def __init__(self):
         super().__init__("state_manager")
-        p = self.p = declare_from_yaml(self, DEFAULTS)
+        p = self.p = declare_from_yaml(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS)
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")

@@ -32,11 +32,34 @@ from std_srvs.srv import SetBool, Trigger
 
 from . import contract
 from .bridge_core import BridgeCore, load_controller
-from .config_util import load_yaml, package_config
-from .ros_util import contract_publisher, contract_subscription, declare_parameters_from, run_node
+from .config_util import config_path, load_yaml, package_config, parameter_comments
+from .ros_util import (ParamRule, contract_publisher, contract_subscription, declare_parameters_from,
+                       run_node)
 
 DEFAULTS = package_config(__file__, "bridge")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "bridge"))
 MODES = ("realtime", "lockstep")
+#: What each parameter accepts beyond its type. Bounds are sanity limits, not model values:
+#: a period below 10 us or above 1 s, or a real-time factor outside 1e-3..1e3, is a typo.
+#: Only the parameters marked runtime take effect when changed while running; the others
+#: are read-only (``ros2 param set`` is refused with the reason).
+PARAM_RULES = {
+    "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
+    "period_fast_s": ParamRule(range=(1e-5, 1.0)),
+    "period_mid_s": ParamRule(range=(1e-5, 1.0)),
+    "period_slow_s": ParamRule(range=(1e-5, 1.0)),
+    "diagnostics_period_s": ParamRule(range=(1e-3, 3600.0)),
+    "mode": ParamRule(choices=MODES),
+    "real_time_factor": ParamRule(range=(1e-3, 1e3), runtime=True),
+    "lockstep_timeout_s": ParamRule(range=(1e-3, 3600.0)),
+    "lockstep_max_timeouts": ParamRule(range=(1, 2**31 - 1)),
+    "lockstep_resend_s": ParamRule(range=(1e-3, 3600.0)),
+    "duration_s": ParamRule(range=(0.0, 1e9)),
+    "push_duration_s": ParamRule(range=(1e-5, 3600.0)),
+    "push_at_s": ParamRule(range=(-1.0, 1e9)),
+    "reset_keyframe": ParamRule(runtime=True),
+    "step_n": ParamRule(range=(1, 2**31 - 1), runtime=True),
+}
 
 
 class TierLost(RuntimeError):
@@ -50,7 +73,7 @@ def _time_msg(ns: int) -> TimeMsg:
 class BridgeNode(Node):
     def __init__(self, **kw):
         super().__init__("nao_sim_bridge", **kw)
-        p = declare_parameters_from(self, DEFAULTS)
+        p = declare_parameters_from(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS, self._on_param_change)
         self._check_params(p)
         self.p = p
 
@@ -108,8 +131,6 @@ class BridgeNode(Node):
         self.create_service(Trigger, "/sim/reset", self._srv_reset)
         self.create_service(SetBool, "/sim/pause", self._srv_pause)
         self.create_service(Trigger, "/sim/step", self._srv_step)
-        self.declare_parameter("step_n", 1)
-        self.declare_parameter("reset_keyframe", p["keyframe"])
 
         self.paused = False
         self.deadline_misses = 0
@@ -126,6 +147,12 @@ class BridgeNode(Node):
             f"mass={self.sim.total_mass():.3f} kg")
 
     # ---------------------------------------------------------------- checks
+    def _on_param_change(self, name: str, value) -> None:
+        """A validated runtime change (PARAM_RULES runtime): it is in self.p already."""
+        if name == "real_time_factor":
+            self._rtf_changed = True        # the realtime loop restarts its pacing from now
+        self.get_logger().info(f"parameter {name} set to {value!r}")
+
     def _check_params(self, p) -> None:
         if p["mode"] not in MODES:
             raise ValueError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
@@ -292,7 +319,7 @@ class BridgeNode(Node):
             self.core.queue_references(refs)
 
     def _srv_reset(self, req, res):
-        name = self.get_parameter("reset_keyframe").value
+        name = self.p["reset_keyframe"] or self.p["keyframe"]
         try:
             self.core.reset(name)
             res.success, res.message = True, f"reset to {name!r}"
@@ -307,7 +334,7 @@ class BridgeNode(Node):
         return res
 
     def _srv_step(self, req, res):
-        n = int(self.get_parameter("step_n").value)
+        n = self.p["step_n"]
         if not self.paused:
             res.success, res.message = False, "not paused: /sim/step works while paused"
         elif n < 1:
@@ -424,7 +451,7 @@ class BridgeNode(Node):
                                     f"its tick after {self.p['lockstep_timeout_s']} s")
             return 3
         realtime = self.p["mode"] == "realtime"
-        rtf = self.p["real_time_factor"]
+        self._rtf_changed = False
         mid = self.core.steps["_5ms"]
         end_steps = int(round(self.p["duration_s"] / self.sim.dt)) if self.p["duration_s"] > 0 else None
         if not self._wait_for_listeners():
@@ -446,6 +473,9 @@ class BridgeNode(Node):
                 if not realtime:
                     ex.spin_once(timeout_sec=0)
                 if realtime:
+                    rtf = self.p["real_time_factor"]
+                    if self._rtf_changed:           # set_parameters: pace from here at the new factor
+                        wall0, step0, self._rtf_changed = now, k, False
                     target = wall0 + (k - step0) * self.sim.dt / rtf
                     if now >= target:
                         ex.spin_once(timeout_sec=0)     # behind: still serve commands

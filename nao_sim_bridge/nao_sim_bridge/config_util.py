@@ -23,9 +23,64 @@ def load_yaml(path: str | Path) -> Dict[str, Any]:
     return data
 
 
+def config_path(package_file: str, name: str) -> Path:
+    """``config/<name>.yaml`` beside the module whose ``__file__`` is given."""
+    return Path(package_file).resolve().parent / "config" / f"{name}.yaml"
+
+
+#: The key under which a ROS 2 parameter file holds a node's parameters.
+ROS_PARAMETERS = "ros__parameters"
+
+
+def ros_parameters(data: Dict[str, Any], path: str | Path = "<yaml>") -> Dict[str, Any]:
+    """The parameters of a ROS 2 parameter file (``--ros-args --params-file``)::
+
+        /**:                      # or the node's name
+          ros__parameters: {key: value, ...}
+
+    A flat mapping (a core's config, not a node's) is returned as it is. A file with more
+    than one node section is an error: each node of this project has its own file.
+    """
+    sections = [v for v in data.values() if isinstance(v, dict) and ROS_PARAMETERS in v]
+    if not sections:
+        return data
+    if len(sections) != 1 or len(data) != 1:
+        raise ValueError(f"parameter file {path}: expected exactly one node section "
+                         f"(`/**:` or the node name) holding `{ROS_PARAMETERS}`, got {sorted(data)}")
+    params = sections[0][ROS_PARAMETERS]
+    if not isinstance(params, dict):
+        raise ValueError(f"parameter file {path}: `{ROS_PARAMETERS}` must hold a mapping")
+    return dict(params)
+
+
 def package_config(package_file: str, name: str) -> Dict[str, Any]:
-    """The defaults ``config/<name>.yaml`` of the package whose ``__file__`` is given."""
-    return load_yaml(Path(package_file).resolve().parent / "config" / f"{name}.yaml")
+    """The defaults ``config/<name>.yaml`` of the package whose ``__file__`` is given; a ROS 2
+    parameter file (a node's defaults) is unwrapped to its ``ros__parameters``."""
+    path = config_path(package_file, name)
+    return ros_parameters(load_yaml(path), path)
+
+
+def parameter_comments(path: str | Path) -> Dict[str, str]:
+    """``key: value  # comment`` lines of a parameter file -> {key: comment}, with the
+    comment lines that continue it (indented past the key, starting with ``#``) appended.
+    The YAML's comments are the parameters' descriptions: one place for both."""
+    out: Dict[str, str] = {}
+    key, key_col = None, 0
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        stripped = line.lstrip()
+        col = len(line) - len(stripped)
+        if stripped.startswith("#"):
+            if key is not None and col > key_col:
+                out[key] = (out[key] + " " + stripped.lstrip("#").strip()).strip()
+            continue
+        key = None
+        head, sep, rest = stripped.partition(":")
+        if not sep or head.startswith(("-", "/")) or head == ROS_PARAMETERS:
+            continue
+        key, key_col = head.strip(), col
+        _, hash_, comment = rest.partition(" #")
+        out[key] = comment.strip() if hash_ else ""
+    return out
 
 
 def merged(defaults: Dict[str, Any], overrides: Optional[Dict[str, Any]], what: str) -> Dict[str, Any]:

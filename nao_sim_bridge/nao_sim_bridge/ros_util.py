@@ -3,6 +3,8 @@ plain-data contract onto rclpy objects)."""
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Optional, Tuple
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -84,14 +86,91 @@ def _coerce(name: str, value, default):
     return value
 
 
-def declare_parameters_from(node, defaults: dict) -> dict:
-    """Declare every key of ``defaults`` (a YAML mapping) as a parameter and return the values
-    in effect, coerced to the defaults' types; a wrong type is a ValueError naming it."""
-    from rcl_interfaces.msg import ParameterDescriptor
+@dataclass(frozen=True)
+class ParamRule:
+    """What a parameter accepts beyond its default's type (announced in its descriptor and
+    checked at start and on every ``set_parameters``)."""
+    range: Optional[Tuple[float, float]] = None    # inclusive bounds of a number
+    choices: Optional[Tuple[str, ...]] = None      # allowed strings
+    runtime: bool = False    # the node applies a change while running; otherwise read-only
+
+
+def check_parameter(name: str, value, default, rule: Optional[ParamRule] = None):
+    """``value`` coerced to the type of ``default`` and checked against ``rule``; ValueError
+    naming the parameter and what it accepts otherwise."""
+    v = _coerce(name, value, default)
+    if rule is not None and rule.range is not None:
+        lo, hi = rule.range
+        if not (lo <= v <= hi):
+            raise ValueError(f"parameter {name} = {v!r}: outside [{lo:g}, {hi:g}]")
+    if rule is not None and rule.choices is not None and v not in rule.choices:
+        raise ValueError(f"parameter {name} = {v!r}: expected one of {list(rule.choices)}")
+    return v
+
+
+def parameter_descriptor(default, description: str = "", rule: Optional[ParamRule] = None):
+    """The ParameterDescriptor of a parameter (shown by ``ros2 param describe``)."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    rule = rule or ParamRule()
+    d = ParameterDescriptor(description=description, read_only=not rule.runtime,
+                            dynamic_typing=True)   # ints are accepted where floats are expected
+    if rule.range is not None and not isinstance(default, bool):
+        lo, hi = rule.range
+        if isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+        elif isinstance(default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
+                                                         step=0.0)]
+    if rule.choices is not None:
+        d.additional_constraints = "one of: " + ", ".join(rule.choices)
+    if not rule.runtime:
+        d.additional_constraints = (d.additional_constraints + "; " if d.additional_constraints
+                                    else "") + "read at start (restart the node to change it)"
+    return d
+
+
+def declare_parameters_from(node, defaults: dict, rules: Optional[Dict[str, ParamRule]] = None,
+                            descriptions: Optional[Dict[str, str]] = None,
+                            on_change: Optional[Callable[[str, Any], None]] = None) -> dict:
+    """Declare every key of ``defaults`` (a YAML mapping) as a parameter with its descriptor
+    (description from ``descriptions``, range, choices, read-only unless ``rules`` marks it
+    ``runtime``) and return the values in effect, coerced to the defaults' types; a wrong
+    type or value is a ValueError naming it.
+
+    Afterwards a ``set_parameters`` is refused (with the reason) when a value is of the wrong
+    type or out of range, and a read-only parameter is refused by rclpy; an accepted change of
+    a runtime parameter is handed to ``on_change(name, value)``.
+    """
+    from rclpy.exceptions import ParameterException
+    rules = rules or {}
+    descriptions = descriptions or {}
     out = {}
     for name, default in defaults.items():
-        node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
-        out[name] = _coerce(name, node.get_parameter(name).value, default)
+        try:
+            node.declare_parameter(name, default, parameter_descriptor(
+                default, descriptions.get(name, ""), rules.get(name)))
+        except ParameterException as e:        # rclpy's own range check of an override
+            raise ValueError(f"parameter {name}: {e}") from None
+        out[name] = check_parameter(name, node.get_parameter(name).value, default, rules.get(name))
+
+    def validate(params):
+        from rcl_interfaces.msg import SetParametersResult
+        accepted = []
+        for prm in params:
+            if prm.name not in defaults:
+                continue
+            try:
+                accepted.append((prm.name, check_parameter(prm.name, prm.value, defaults[prm.name],
+                                                           rules.get(prm.name))))
+            except ValueError as e:
+                return SetParametersResult(successful=False, reason=str(e))
+        for name, value in accepted:
+            out[name] = value
+            if on_change is not None:
+                on_change(name, value)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(validate)
     return out
 
 

@@ -1,8 +1,13 @@
 # Defaults of the gait node, the 20 ms planner tier (every key is a ROS parameter).
-gait: zmp_preview           # one of nao_gait_nodes.gaits.GAITS: zmp_preview | lipm3d | walk2014
-gait_config: ""             # YAML file overriding the gait's config/<gait>.yaml
-physics_dt_s: 0.0005        # the bridge's physics step [s]
-keyframe: standing          # the bridge's start keyframe: its sole poses define the world frame
-command: [0.0, 0.0, 0.0]    # scripted walk command vx [m/s], vy [m/s], wz [rad/s]
-command_at_s: 0.0           # sim time at which the scripted command is given
-lockstep: true              # wait for the state manager's prediction for each planner start
+# A ROS 2 parameter file: `ros2 run nao_gait_nodes gait_node --ros-args --params-file FILE` (a copy with
+# changed values; installed as share/nao_gait_nodes/config/gait_node.yaml). `/**` applies it to the node
+# whatever its name or namespace. The node reads its defaults from this file, too.
+/**:
+  ros__parameters:
+    gait: zmp_preview           # one of nao_gait_nodes.gaits.GAITS: zmp_preview | lipm3d | walk2014
+    gait_config: ""             # YAML file overriding the gait's config/<gait>.yaml
+    physics_dt_s: 0.0005        # the bridge's physics step [s]
+    keyframe: standing          # the bridge's start keyframe: its sole poses define the world frame
+    command: [0.0, 0.0, 0.0]    # scripted walk command vx [m/s], vy [m/s], wz [rad/s]
+    command_at_s: 0.0           # sim time at which the scripted command is given
+    lockstep: true              # wait for the state manager's prediction for each planner start

@@ -1,32 +1,39 @@
 # Defaults of the bridge node (every key is a ROS parameter of the same name).
 # Periods follow the Honda paper (§II): stabilizer 0.5 ms, state manager 5 ms,
 # planner 20 ms. Each must be a whole multiple of the physics step.
-physics_dt_s: 0.0005          # MuJoCo timestep [s] (overrides the sim config)
-period_fast_s: 0.0005         # sensor streams without suffix, /clock, controller targets
-period_mid_s: 0.005           # *_5ms copies, ground truth
-period_slow_s: 0.020          # *_20ms copies
-diagnostics_period_s: 1.0     # wall-clock period of /diagnostics
-mode: realtime                # realtime | lockstep
-real_time_factor: 1.0         # realtime mode: sim seconds per wall second
-lockstep_wait_topic: ""       # lockstep: topic whose message stamped with the current 5 ms
-                              # cycle releases the next cycle ("" = free-running, no one waited for)
-lockstep_timeout_s: 10.0      # lockstep: wall seconds to wait for the tier before counting a miss
-lockstep_max_timeouts: 3      # lockstep: stop (exit 4) after this many cycles in a row without answer
-lockstep_resend_s: 0.5        # lockstep: send the waiting sample again after this many wall seconds
-                              # (a sample lost while late subscribers are discovered)
-controller: hold              # hold | MODULE:CLASS implementing nao_sim_bridge.controller.Controller
-controller_config: ""         # YAML file passed to the controller's constructor ("" = its defaults)
-controller_gait: ""           # if set, passed to the controller as config key `gait` (the stabilizer
-                              # then applies that gait's per_gait settings, as the batch runner does)
-keyframe: standing            # keyframe at start and at /sim/reset
-duration_s: 0.0               # stop after this much sim time (0 = run until shut down)
-push_duration_s: 0.1          # duration of a push from /push [s] (impulse = force x duration)
-push_at_s: -1.0               # scripted push at this sim time [s], applied at that exact physics
-                              # step so scenario runs are deterministic (-1 = none)
-push_body: torso              # body of the scripted push
-push_force_N: [0.0, 0.0, 0.0] # force of the scripted push [N], for push_duration_s
-publish_fast_streams: true    # publish the 0.5 ms copies (false: only 5 ms / 20 ms and /clock)
-clamp_out_of_range: true      # joint targets outside the range: clamp (true) or reject (false)
-start_when_subscribed: ""     # comma-separated topics that must have a subscriber before the first
-                              # sample is published (e.g. a recorder's), "" = start at once
-sim_config: ""                # YAML file overriding nao_sim_bridge/config/sim.yaml
+# A ROS 2 parameter file: `ros2 run nao_sim_bridge bridge --ros-args --params-file FILE` (a copy with
+# changed values; installed as share/nao_sim_bridge/config/bridge.yaml). `/**` applies it to the node
+# whatever its name or namespace. The node reads its defaults from this file, too.
+/**:
+  ros__parameters:
+    physics_dt_s: 0.0005          # MuJoCo timestep [s] (overrides the sim config)
+    period_fast_s: 0.0005         # sensor streams without suffix, /clock, controller targets
+    period_mid_s: 0.005           # *_5ms copies, ground truth
+    period_slow_s: 0.020          # *_20ms copies
+    diagnostics_period_s: 1.0     # wall-clock period of /diagnostics
+    mode: realtime                # realtime | lockstep
+    real_time_factor: 1.0         # realtime mode: sim seconds per wall second; may change at runtime
+    lockstep_wait_topic: ""       # lockstep: topic whose message stamped with the current 5 ms
+                                  # cycle releases the next cycle ("" = free-running, no one waited for)
+    lockstep_timeout_s: 10.0      # lockstep: wall seconds to wait for the tier before counting a miss
+    lockstep_max_timeouts: 3      # lockstep: stop (exit 4) after this many cycles in a row without answer
+    lockstep_resend_s: 0.5        # lockstep: send the waiting sample again after this many wall seconds
+                                  # (a sample lost while late subscribers are discovered)
+    controller: hold              # hold | MODULE:CLASS implementing nao_sim_bridge.controller.Controller
+    controller_config: ""         # YAML file passed to the controller's constructor ("" = its defaults)
+    controller_gait: ""           # if set, passed to the controller as config key `gait` (the stabilizer
+                                  # then applies that gait's per_gait settings, as the batch runner does)
+    keyframe: standing            # keyframe at start (and at /sim/reset unless reset_keyframe is set)
+    reset_keyframe: ""            # keyframe of /sim/reset: standing | crouching ("" = keyframe); may change at runtime
+    step_n: 1                     # physics steps of one /sim/step call (while paused); may change at runtime
+    duration_s: 0.0               # stop after this much sim time (0 = run until shut down)
+    push_duration_s: 0.1          # duration of a push from /push [s] (impulse = force x duration)
+    push_at_s: -1.0               # scripted push at this sim time [s], applied at that exact physics
+                                  # step so scenario runs are deterministic (-1 = none)
+    push_body: torso              # body of the scripted push
+    push_force_N: [0.0, 0.0, 0.0] # force of the scripted push [N], for push_duration_s
+    publish_fast_streams: true    # publish the 0.5 ms copies (false: only 5 ms / 20 ms and /clock)
+    clamp_out_of_range: true      # joint targets outside the range: clamp (true) or reject (false)
+    start_when_subscribed: ""     # comma-separated topics that must have a subscriber before the first
+                                  # sample is published (e.g. a recorder's), "" = start at once
+    sim_config: ""                # YAML file overriding nao_sim_bridge/config/sim.yaml

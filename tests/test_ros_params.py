@@ -1,0 +1,110 @@
+"""Parameter files in ROS 2 format (``--params-file``), descriptors, runtime validation."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+
+from nao_sim_bridge import bridge_node
+from nao_sim_bridge.config_util import config_path, package_config, parameter_comments, ros_parameters
+from ros_probe import RosProbe
+
+ROOT = Path(__file__).resolve().parents[1]
+NODE_FILES = [  # (module with DEFAULTS, config name)
+    ("nao_sim_bridge.bridge_node", "bridge"),
+    ("nao_gait_nodes.gait_node", "gait_node"),
+    ("nao_gait_nodes.state_manager_node", "state_manager_node"),
+]
+
+
+@pytest.mark.parametrize("module,name", NODE_FILES)
+def test_node_yaml_is_a_ros_parameter_file_with_a_description_per_key(module, name):
+    mod = __import__(module, fromlist=["DEFAULTS"])
+    path = config_path(mod.__file__, name)
+    raw = yaml.safe_load(path.read_text())
+    assert list(raw) == ["/**"] and list(raw["/**"]) == ["ros__parameters"]
+    assert mod.DEFAULTS == raw["/**"]["ros__parameters"] == package_config(mod.__file__, name)
+    missing = [k for k in mod.DEFAULTS if not mod.DESCRIPTIONS.get(k)]
+    assert not missing, f"{path}: no comment (description) for {missing}"
+    assert set(mod.PARAM_RULES) <= set(mod.DEFAULTS)
+
+
+def test_ros_parameters_unwraps_one_node_section_and_rejects_two():
+    assert ros_parameters({"a": 1}) == {"a": 1}                          # a core's flat config
+    assert ros_parameters({"bridge": {"ros__parameters": {"a": 1}}}) == {"a": 1}
+    with pytest.raises(ValueError, match="exactly one node section"):
+        ros_parameters({"x": {"ros__parameters": {}}, "y": {"ros__parameters": {}}})
+
+
+def test_parameter_comments_join_continuation_lines(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    a: 1   # first\n          # second\n    b: ''\n")
+    assert parameter_comments(f) == {"a": "first second", "b": ""}
+
+
+def _value(v) -> ParameterValue:
+    if isinstance(v, str):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
+    if isinstance(v, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+    return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v)
+
+
+def test_params_file_drives_the_real_bridge_and_runtime_changes_are_validated(ros_domain, procs, tmp_path):
+    doc = yaml.safe_load(config_path(bridge_node.__file__, "bridge").read_text())
+    params = doc["/**"]["ros__parameters"]
+    params.update(real_time_factor=0.5, publish_fast_streams=False, diagnostics_period_s=0.25,
+                  lockstep_max_timeouts=7)
+    pfile = tmp_path / "bridge_params.yaml"
+    pfile.write_text(yaml.safe_dump(doc))
+    procs.start([sys.executable, "-m", "nao_sim_bridge.bridge_node", "--ros-args",
+                 "--params-file", str(pfile)])
+    probe = RosProbe()
+    try:
+        srv = "/nao_sim_bridge/"
+        got = probe.call(GetParameters, srv + "get_parameters",
+                         GetParameters.Request(names=["real_time_factor", "lockstep_max_timeouts",
+                                                      "publish_fast_streams"]), 60)
+        assert [got.values[0].double_value, got.values[1].integer_value, got.values[2].bool_value] \
+            == [0.5, 7, False]
+        d = probe.call(DescribeParameters, srv + "describe_parameters",
+                       DescribeParameters.Request(names=["real_time_factor", "mode", "step_n"]))
+        rtf, mode, step_n = d.descriptors
+        assert rtf.description.startswith("realtime mode: sim seconds per wall second")
+        assert not rtf.read_only and mode.read_only and not step_n.read_only
+        assert (rtf.floating_point_range[0].from_value, rtf.floating_point_range[0].to_value) == (1e-3, 1e3)
+        assert "one of: realtime, lockstep" in mode.additional_constraints
+
+        def set_(name, v):
+            r = probe.call(SetParameters, srv + "set_parameters", SetParameters.Request(
+                parameters=[ParameterMsg(name=name, value=_value(v))]))
+            return r.results[0]
+        r = set_("real_time_factor", "fast")
+        assert not r.successful and "expected float" in r.reason
+        r = set_("real_time_factor", 0.0)
+        assert not r.successful
+        r = set_("mode", "lockstep")
+        assert not r.successful and "read-only" in r.reason
+        r = set_("step_n", 0)
+        assert not r.successful
+        assert set_("real_time_factor", 2).successful            # an int is fine for a float
+        got = probe.call(GetParameters, srv + "get_parameters",
+                         GetParameters.Request(names=["real_time_factor", "mode"]))
+        assert got.values[0].type == ParameterType.PARAMETER_INTEGER and got.values[0].integer_value == 2
+        assert got.values[1].string_value == "realtime"
+    finally:
+        probe.close()
+
+
+def test_bad_value_in_params_file_is_a_clear_error(ros_domain, tmp_path):
+    pfile = tmp_path / "bad.yaml"
+    pfile.write_text("/**:\n  ros__parameters:\n    real_time_factor: fast\n")
+    r = subprocess.run([sys.executable, "-m", "nao_sim_bridge.bridge_node", "--ros-args",
+                        "--params-file", str(pfile)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "parameter real_time_factor = 'fast': expected float" in r.stderr
