@@ -104,7 +104,7 @@ def check_parameter(name: str, value, default, rule: Optional[ParamRule] = None)
         if not (lo <= v <= hi):
             raise ValueError(f"parameter {name} = {v!r}: outside [{lo:g}, {hi:g}]")
     if rule is not None and rule.choices is not None and v not in rule.choices:
-        raise ValueError(f"parameter {name} = {v!r}: expected one of {list(rule.choices)}")
+        raise ValueError(f"parameter {name} must be one of {tuple(rule.choices)}, got {v!r}")
     return v
 
 
