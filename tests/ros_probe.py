@@ -26,13 +26,16 @@ class RosProbe:
         self.messages: Dict[str, List] = defaultdict(list)
         self._pubs = {}
 
-    def subscribe(self, name: str, depth: int | None = None) -> None:
+    def subscribe(self, name: str, depth: int | None = None, ns: str = "") -> None:
+        """Collect contract topic ``name`` (under namespace ``ns``, e.g. ``/nao``) in
+        ``messages[ns + name]``."""
         t = topic(name)
         qos = qos_profile(t.qos)
         if depth:
             qos.depth = depth
-        self.node.create_subscription(msg_class(t.type), name,
-                                      lambda m, n=name: self.messages[n].append(m), qos)
+        full = ns + name
+        self.node.create_subscription(msg_class(t.type), full,
+                                      lambda m, n=full: self.messages[n].append(m), qos)
 
     def publish(self, name: str, msg) -> None:
         if name not in self._pubs:

@@ -108,3 +108,34 @@ def test_bad_value_in_params_file_is_a_clear_error(ros_domain, tmp_path):
     r = subprocess.run([sys.executable, "-m", "nao_sim_bridge.bridge_node", "--ros-args",
                         "--params-file", str(pfile)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "parameter real_time_factor = 'fast': expected float" in r.stderr
+
+
+def test_two_namespaced_bridges_run_side_by_side(ros_domain, procs):
+    """`-r __ns:=/nao_a` moves every topic and service of the robot; /clock and /diagnostics
+    stay global (ROS tools expect them there)."""
+    from std_srvs.srv import Trigger
+    for ns in ("/nao_a", "/nao_b"):
+        procs.start([sys.executable, "-m", "nao_sim_bridge.bridge_node", "--ros-args",
+                     "-r", f"__ns:={ns}", "-p", "publish_fast_streams:=false",
+                     "-p", "real_time_factor:=0.5", "-p", "keyframe:=" +
+                     ("standing" if ns == "/nao_a" else "crouching")])
+    probe = RosProbe()
+    try:
+        for ns in ("/nao_a", "/nao_b"):
+            probe.subscribe("/ground_truth/odom", ns=ns)
+        probe.subscribe("/ground_truth/odom")
+        assert probe.spin_until(lambda: probe.messages["/nao_a/ground_truth/odom"]
+                                and probe.messages["/nao_b/ground_truth/odom"], 60)
+        za = probe.messages["/nao_a/ground_truth/odom"][-1].pose.pose.position.z
+        zb = probe.messages["/nao_b/ground_truth/odom"][-1].pose.pose.position.z
+        assert za > zb + 0.02, (za, zb)      # two robots: standing and crouching
+        names = dict(probe.node.get_topic_names_and_types())
+        for ns in ("/nao_a", "/nao_b"):
+            assert f"{ns}/joint_states_5ms" in names and f"{ns}/gait/reference" in names
+        assert "/joint_states_5ms" not in names and not probe.messages["/ground_truth/odom"]
+        assert "/clock" in names and "/diagnostics" in names
+        assert probe.call(Trigger, "/nao_b/sim/reset", Trigger.Request()).success
+        nodes = {(n, s) for n, s in probe.node.get_node_names_and_namespaces()}
+        assert {("nao_sim_bridge", "/nao_a"), ("nao_sim_bridge", "/nao_b")} <= nodes
+    finally:
+        probe.close()

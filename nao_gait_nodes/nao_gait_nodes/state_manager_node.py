@@ -42,7 +42,7 @@ class StateManagerNode(Node):
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
         self.tier = StateManagerTier(optional_yaml(p["state_manager_config"]), p["dt_s"],
                                      p["planner_dt_s"], p["physics_dt_s"])
-        if p["tick_topic"] != "/stabilizer/state":
+        if p["tick_topic"].lstrip("/") != "stabilizer/state":
             raise ValueError(f"tick_topic {p['tick_topic']!r} not supported (use /stabilizer/state)")
         self.plans = {}        # step -> Plan
         self.ticks = []        # [(step, stabilizer state)] in arrival order

@@ -111,8 +111,8 @@ class BridgeNode(Node):
             self._stab_state = (stabilizer_state, stabilizer_state_to_msg)
             self.pub["/stabilizer/state"] = contract_publisher(self, "/stabilizer/state")
         self._make_messages()
-        for t in (x.strip() for x in p["start_when_subscribed"].split(",")):
-            if t and t not in self.pub:
+        for t in ("/" + x.strip().lstrip("/") for x in p["start_when_subscribed"].split(",") if x.strip()):
+            if t not in self.pub:
                 raise ValueError(f"start_when_subscribed: the bridge does not publish {t!r}")
 
         # subscriptions and services ----------------------------------------
@@ -121,16 +121,17 @@ class BridgeNode(Node):
         contract_subscription(self, "/push", self._on_push)
         self._answered_ns = -1
         self._reference_from_msg = None
-        self._wait_topic = p["lockstep_wait_topic"]
+        # contract keys are the root-namespace names; a relative value names the same topic
+        self._wait_topic = "/" + p["lockstep_wait_topic"].lstrip("/") if p["lockstep_wait_topic"] else ""
         ref_topics = {"/gait/reference"} | ({self._wait_topic} if self._wait_topic else set())
         self._tier_sub = None
         for name in sorted(ref_topics):
             sub = contract_subscription(self, name, lambda m, n=name: self._on_tier_answer(n, m))
             if name == self._wait_topic:
                 self._tier_sub = sub
-        self.create_service(Trigger, "/sim/reset", self._srv_reset)
-        self.create_service(SetBool, "/sim/pause", self._srv_pause)
-        self.create_service(Trigger, "/sim/step", self._srv_step)
+        self.create_service(Trigger, "sim/reset", self._srv_reset)     # contract.SERVICES: relative
+        self.create_service(SetBool, "sim/pause", self._srv_pause)
+        self.create_service(Trigger, "sim/step", self._srv_step)
 
         self.paused = False
         self.deadline_misses = 0
@@ -158,7 +159,7 @@ class BridgeNode(Node):
             raise ValueError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
         if not (p["real_time_factor"] > 0):
             raise ValueError(f"parameter real_time_factor must be > 0, got {p['real_time_factor']}")
-        if p["lockstep_wait_topic"] and p["lockstep_wait_topic"] not in contract.TOPICS:
+        if p["lockstep_wait_topic"] and "/" + p["lockstep_wait_topic"].lstrip("/") not in contract.TOPICS:
             raise ValueError(f"lockstep_wait_topic {p['lockstep_wait_topic']!r} is not in the contract")
         if len(p["push_force_N"]) != 3:
             raise ValueError(f"parameter push_force_N needs 3 values [N], got {p['push_force_N']}")
@@ -417,7 +418,7 @@ class BridgeNode(Node):
 
     def _wait_for_listeners(self) -> bool:
         """Hold the first sample until the topics in start_when_subscribed have a subscriber."""
-        topics = [t.strip() for t in self.p["start_when_subscribed"].split(",") if t.strip()]
+        topics = ["/" + t.strip().lstrip("/") for t in self.p["start_when_subscribed"].split(",") if t.strip()]
         if not topics:
             return True
         deadline = time.monotonic() + self.p["lockstep_timeout_s"]

@@ -86,6 +86,14 @@ class Topic:
     qos: Qos = COMMAND_QOS
     period_s: float = 0.0   # nominal period; 0 = on demand
     doc: str = ""
+    global_name: bool = False   # True: the same for every robot (/clock, /diagnostics)
+
+    @property
+    def node_name(self) -> str:
+        """The name nodes create: relative (``joint_states``), so a node namespace
+        (``-r __ns:=/nao``) moves the whole robot; in the root namespace it resolves to
+        :attr:`name`. Global topics keep their absolute name, as ROS tools expect them."""
+        return self.name if self.global_name else self.name.lstrip("/")
 
 
 def _sensor(name: str, type_: str, doc: str) -> Dict[str, Topic]:
@@ -98,7 +106,7 @@ def _sensor(name: str, type_: str, doc: str) -> Dict[str, Topic]:
 # Every topic of the graph. Keys are the topic names.
 TOPICS: Dict[str, Topic] = {}
 TOPICS.update({"/clock": Topic("/clock", "rosgraph_msgs/msg/Clock", FAST_SENSOR_QOS, PHYSICS_DT_S,
-                               "sim time, every physics step")})
+                               "sim time, every physics step", global_name=True)})
 TOPICS.update(_sensor("/joint_states", "sensor_msgs/msg/JointState",
                       "joint position [rad], velocity [rad/s], effort [N m]"))
 TOPICS.update(_sensor("/sensors/imu", "sensor_msgs/msg/Imu",
@@ -141,7 +149,7 @@ TOPICS.update({t.name: t for t in (
     Topic("/locomotion_mode", "std_msgs/msg/String", LATCHED_QOS, PLANNER_DT_S,
           "selected mode: walk, run or hop (reserved for mode_planner_node: no publisher yet)"),
     Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", COMMAND_QOS, DIAGNOSTICS_DT_S,
-          "deadline misses per tier, real-time factor, rejected commands"),
+          "deadline misses per tier, real-time factor, rejected commands", global_name=True),
 )})
 
 #: Frames carried in the plan / reference trajectories (MultiDOFJointTrajectory
@@ -155,9 +163,15 @@ PLAN_FRAMES: Tuple[str, ...] = ("com", "zmp", "zmp_ref", "dcm", "l_sole", "r_sol
 PUSHABLE_BODIES: Tuple[str, ...] = ("torso", "head", "l_thigh", "r_thigh")
 
 
+#: The bridge's services, relative like the topics (``-r __ns:=/nao`` gives /nao/sim/reset).
+SERVICES: Dict[str, str] = {"sim/reset": "std_srvs/srv/Trigger", "sim/pause": "std_srvs/srv/SetBool",
+                            "sim/step": "std_srvs/srv/Trigger"}
+
+
 def topic(name: str) -> Topic:
-    """The contract entry for ``name``; raises KeyError with the known names."""
+    """The contract entry for ``name`` (``/joint_states`` or relative ``joint_states``);
+    raises KeyError with the known names."""
     try:
-        return TOPICS[name]
+        return TOPICS["/" + name.lstrip("/")]
     except KeyError:
         raise KeyError(f"unknown topic {name!r}; the contract knows: {sorted(TOPICS)}") from None

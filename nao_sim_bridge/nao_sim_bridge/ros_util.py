@@ -34,12 +34,12 @@ def qos_profile(qos: Qos) -> QoSProfile:
 def contract_publisher(node, name: str):
     """A publisher for contract topic ``name`` with its type and QoS."""
     t: Topic = topic(name)
-    return node.create_publisher(msg_class(t.type), t.name, qos_profile(t.qos))
+    return node.create_publisher(msg_class(t.type), t.node_name, qos_profile(t.qos))
 
 
 def contract_subscription(node, name: str, callback):
     t: Topic = topic(name)
-    return node.create_subscription(msg_class(t.type), t.name, callback, qos_profile(t.qos))
+    return node.create_subscription(msg_class(t.type), t.node_name, callback, qos_profile(t.qos))
 
 
 def stamp_from_seconds(t_s: float):
