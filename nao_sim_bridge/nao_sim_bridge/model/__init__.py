@@ -3,4 +3,5 @@ from pathlib import Path
 
 MODEL_DIR = Path(__file__).resolve().parent
 MODEL_XML = MODEL_DIR / "nao_v6.xml"
+MODEL_URDF = MODEL_DIR / "nao_v6.urdf"     # same tree, NAO URDF frame names (build_urdf.py)
 PARAMS_YAML = MODEL_DIR / "nao_v6_params.yaml"

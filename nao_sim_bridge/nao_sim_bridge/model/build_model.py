@@ -327,6 +327,9 @@ def main(argv=None) -> int:
     import mujoco
     m = mujoco.MjModel.from_xml_path(str(args.output))
     print(f"wrote {args.output}: nq={m.nq} nv={m.nv} nu={m.nu} mass={sum(m.body_mass):.5f} kg")
+    if args.output == XML_PATH:          # the URDF of the same tree, for RViz / Foxglove / TF
+        from .build_urdf import write
+        print(f"wrote {write()}")
     return 0
 
 
