@@ -70,3 +70,84 @@ def test_urdf_forward_kinematics_equals_the_mjcf(seed):
                        ("r_hand_effector", "r_gripper")):
         np.testing.assert_allclose(poses[link][0], data.site_xpos[model.site(site).id], atol=1e-9,
                                    err_msg=link)
+
+
+def test_tf_message_encoding_reads_back_with_rosbags_jazzy_typestore():
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rosbags.typesys import Stores, get_typestore
+
+    from nao_sim_bridge.bag.tf import _Cdr, encode_tf_message, encode_transform_stamped
+    t = TransformStamped()
+    t.header.stamp.sec, t.header.stamp.nanosec, t.header.frame_id = 3, 500, "world"
+    t.child_frame_id = "base_link"
+    t.transform.translation.x, t.transform.translation.z = 0.25, 0.3
+    t.transform.rotation.w, t.transform.rotation.x = 0.6, 0.8
+    c = _Cdr()
+    encode_transform_stamped(c, 3, 500, "world", "base_link", (0.25, 0.0, 0.3), (0.6, 0.8, 0.0, 0.0))
+    # rclpy reads it back as the same message, and the length matches rmw_fastrtps's CDR
+    # (its padding bytes are not zeroed, so the bytes themselves are not compared)
+    assert deserialize_message(bytes(c.buf), TransformStamped) == t
+    assert len(c.buf) == len(serialize_message(t))
+    tree = UrdfTree.from_file(MODEL_URDF)
+    tfs = [("world", "base_link", np.array([0.1, 0.2, 0.3]), np.array([1.0, 0, 0, 0]))] \
+        + tree.transforms({"LKneePitch": 0.5})
+    store = get_typestore(Stores.ROS2_JAZZY)
+    msg = store.deserialize_cdr(encode_tf_message(2_000_000_001, tfs), "tf2_msgs/msg/TFMessage")
+    assert [(x.header.frame_id, x.child_frame_id) for x in msg.transforms] == [(p, c) for p, c, _, _ in tfs]
+    knee = next(x for x in msg.transforms if x.child_frame_id == "LTibia")
+    assert (knee.header.stamp.sec, knee.header.stamp.nanosec) == (2, 1)
+    assert knee.transform.rotation.y == pytest.approx(np.sin(0.25), abs=1e-15)
+    assert knee.transform.translation.z == pytest.approx(-0.1, abs=1e-15)
+
+
+def test_recorded_bag_has_tf_robot_description_readable_by_rosbags(ros_domain, procs, tmp_path):
+    """The bridge's streams recorded through the recorder: /tf is derived into the bag (no
+    tf2_msgs here) and its world -> base_link equals the recorded torso pose."""
+    import subprocess
+    import sys
+    import time
+
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    if _has_tf2_msgs():
+        pytest.skip("tf2_msgs installed: the bridge publishes /tf live (not derived)")
+    bag = tmp_path / "tf_bag"
+    topics = ["/joint_states_20ms", "/ground_truth/odom", "/robot_description"]
+    rec = procs.start([sys.executable, "-m", "nao_sim_bridge.recorder_node", *topics, "-o", str(bag)])
+    bridge = procs.start([sys.executable, "-m", "nao_sim_bridge.bridge_node", "--ros-args",
+                          "-p", "publish_fast_streams:=false", "-p", "duration_s:=0.3",
+                          "-p", "start_when_subscribed:=/joint_states_20ms,/ground_truth/odom",
+                          "-p", "keyframe:=crouching"])
+    assert bridge.wait(120) == 0, bridge.stdout.read()
+    time.sleep(1.0)
+    rec.send_signal(2)
+    assert rec.wait(60) == 0, rec.stdout.read()
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as r:
+        conns = {c.topic: c for c in r.connections}
+        assert conns["/tf"].msgtype == "tf2_msgs/msg/TFMessage"
+        tf_msgs, odom = [], {}
+        for c, t, raw in r.messages():
+            m = store.deserialize_cdr(raw, c.msgtype)
+            if c.topic == "/tf":
+                tf_msgs.append(m)
+            elif c.topic == "/ground_truth/odom":
+                odom[(m.header.stamp.sec, m.header.stamp.nanosec)] = m.pose.pose.position
+            elif c.topic == "/robot_description":
+                assert m.data == MODEL_URDF.read_text()
+    assert len(tf_msgs) == 16           # 0.3 s at 20 ms, both ends: every joint sample
+    for m in tf_msgs:
+        base = m.transforms[0]
+        assert (base.header.frame_id, base.child_frame_id) == ("world", "base_link")
+        p = odom[(base.header.stamp.sec, base.header.stamp.nanosec)]
+        assert (base.transform.translation.x, base.transform.translation.z) == (p.x, p.z)
+        assert {"l_sole", "r_sole", "ImuTorsoAccelerometer_frame"} <= {x.child_frame_id for x in m.transforms}
+
+
+def _has_tf2_msgs() -> bool:
+    try:
+        import tf2_msgs.msg  # noqa: F401
+        return True
+    except ImportError:
+        return False

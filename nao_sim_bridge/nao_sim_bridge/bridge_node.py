@@ -32,6 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from . import contract
 from .bridge_core import BridgeCore, load_controller
+from .model.build_urdf import IMU_FRAME
 from .config_util import config_path, load_yaml, package_config, parameter_comments
 from .ros_util import (ParamRule, contract_publisher, contract_subscription, declare_parameters_from,
                        run_node)
@@ -64,6 +65,14 @@ PARAM_RULES = {
 
 class TierLost(RuntimeError):
     """Lockstep cannot go on: the tier above stopped answering."""
+
+
+def _quat_matrix(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _time_msg(ns: int) -> TimeMsg:
@@ -111,6 +120,7 @@ class BridgeNode(Node):
             self._stab_state = (stabilizer_state, stabilizer_state_to_msg)
             self.pub["/stabilizer/state"] = contract_publisher(self, "/stabilizer/state")
         self._make_messages()
+        self._start_robot_description_and_tf()
         for t in ("/" + x.strip().lstrip("/") for x in p["start_when_subscribed"].split(",") if x.strip()):
             if t not in self.pub:
                 raise ValueError(f"start_when_subscribed: the bridge does not publish {t!r}")
@@ -143,6 +153,7 @@ class BridgeNode(Node):
         self._last_diag_wall = self._wall0
         self._last_diag_sim = self.core.t_s
         self.published = {name: 0 for name in self.pub}
+        self.published["/robot_description"] = 1
         self.get_logger().info(
             f"NAO bridge up: mode={p['mode']} dt={self.sim.dt*1e3:g} ms controller={p['controller']} "
             f"mass={self.sim.total_mass():.3f} kg")
@@ -169,6 +180,47 @@ class BridgeNode(Node):
             if p[k] and not Path(p[k]).is_file():
                 raise ValueError(f"parameter {k}: no such file {p[k]!r}")
 
+    # ------------------------------------------------------- URDF and /tf
+    def _start_robot_description_and_tf(self) -> None:
+        """/robot_description once (latched) and, where tf2_msgs is installed, /tf every 20 ms
+        (world -> base_link from the torso pose, the URDF's joints from the joint positions:
+        what robot_state_publisher would send). Without tf2_msgs the recorder writes /tf into
+        the bags from the same data (bag/tf.py)."""
+        from std_msgs.msg import String
+        from .model import MODEL_URDF
+        from .tf_tree import UrdfTree
+        urdf = MODEL_URDF.read_text(encoding="utf-8")
+        self.pub["/robot_description"] = contract_publisher(self, "/robot_description")
+        self.pub["/robot_description"].publish(String(data=urdf))     # counted in __init__
+        self._tf = None
+        if not self.p["publish_tf"]:
+            return
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.get_logger().info("no tf2_msgs here: /tf is not published live (the recorder "
+                                   "writes it into bags)")
+            return
+        from geometry_msgs.msg import TransformStamped
+        self.pub["/tf"] = contract_publisher(self, "/tf")
+        self._tf = (UrdfTree.from_string(urdf), TFMessage, TransformStamped)
+
+    def _publish_tf(self, stamp: TimeMsg) -> None:
+        from .bag.tf import robot_transforms
+        tree, TFMessage, TransformStamped = self._tf
+        pos, quat = self.sim.torso_pose()
+        q = dict(zip(contract.JOINT_NAMES, self.core.frame.joint_pos.tolist()))
+        msg = TFMessage()
+        for parent, child, xyz, rot in robot_transforms(tree, q, pos, quat):
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
+            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = \
+                (float(v) for v in xyz)
+            (t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y,
+             t.transform.rotation.z) = (float(v) for v in rot)
+            msg.transforms.append(t)
+        self._publish("/tf", msg)
+
     # -------------------------------------------------------------- messages
     def _make_messages(self) -> None:
         fsr_xy = self.sim.params["fsr"]      # cell positions in the sole frame (NAO_FACTS §4)
@@ -179,7 +231,7 @@ class BridgeNode(Node):
         self.m_targets = JointState()
         self.m_targets.name = list(contract.JOINT_NAMES)
         self.m_imu = Imu()
-        self.m_imu.header.frame_id = "imu_torso"
+        self.m_imu.header.frame_id = IMU_FRAME         # a frame of the URDF (accelerometer site)
         self.m_fsr = {side: WrenchStamped() for side in ("left", "right")}
         self.m_fsr["left"].header.frame_id = "l_sole"
         self.m_fsr["right"].header.frame_id = "r_sole"
@@ -240,8 +292,9 @@ class BridgeNode(Node):
         o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in pos)
         (o.pose.pose.orientation.w, o.pose.pose.orientation.x, o.pose.pose.orientation.y,
          o.pose.pose.orientation.z) = (float(v) for v in quat)
-        # twist: linear in the world frame (evaluation convenience), angular in the torso frame
-        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = (float(v) for v in v_world)
+        # twist in child_frame_id (torso), as nav_msgs/Odometry defines it: R^T v_world
+        v_body = _quat_matrix(quat).T @ np.asarray(v_world, float)
+        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = (float(v) for v in v_body)
         o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = (float(v) for v in w_body)
         self._publish("/ground_truth/odom", o)
         c = self.sim.com()
@@ -381,6 +434,8 @@ class BridgeNode(Node):
                 self._publish("/controller/joint_targets", self.m_targets)
         if "_20ms" in due:
             self._publish_sensors("_20ms")
+            if self._tf is not None:
+                self._publish_tf(stamp)
         if "_5ms" in due:
             if self._stab_state is not None:
                 get, encode = self._stab_state

@@ -148,6 +148,13 @@ TOPICS.update({t.name: t for t in (
           "translation dc, velocity dcv, acceleration = virtual acceleration) at each 5 ms boundary"),
     Topic("/locomotion_mode", "std_msgs/msg/String", LATCHED_QOS, PLANNER_DT_S,
           "selected mode: walk, run or hop (reserved for mode_planner_node: no publisher yet)"),
+    Topic("/robot_description", "std_msgs/msg/String", LATCHED_QOS, 0.0,
+          "the URDF (nao_sim_bridge/model/nao_v6.urdf), once, latched (as robot_state_publisher)"),
+    Topic("/tf", "tf2_msgs/msg/TFMessage", SENSOR_QOS, PLANNER_DT_S,
+          "world -> base_link -> ... -> l_sole/r_sole: live where tf2_msgs is installed (bridge), "
+          "else written into bags by the recorder (bag/tf.py)", global_name=True),
+    Topic("/gait/markers", "visualization_msgs/msg/MarkerArray", SENSOR_QOS, PLANNER_DT_S,
+          "the plan for RViz / Foxglove: footsteps, ZMP reference, CoM and DCM paths (frame world)"),
     Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", COMMAND_QOS, DIAGNOSTICS_DT_S,
           "deadline misses per tier, real-time factor, rejected commands", global_name=True),
 )})

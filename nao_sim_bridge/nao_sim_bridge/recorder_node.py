@@ -28,6 +28,7 @@ from typing import Dict, List, Optional
 import yaml
 
 from .bag import BagError, BagWriter, qos_to_dict
+from .bag import tf
 from .bag.recording import request_qos, select_topics
 
 CONFIG = Path(__file__).parent / "config" / "recorder.yaml"
@@ -95,6 +96,7 @@ class Recorder:
         self.exclude = exclude
         self.message_info = message_info
         self.subs: Dict[str, object] = {}
+        self.tf = None          # TfFromStates once /tf is derived (see _maybe_derive_tf)
         self.discover()
 
     def discover(self):
@@ -117,9 +119,51 @@ class Recorder:
                 self.subs[name] = None
                 continue
             qos = qos_profile(request_qos(name, offers, int(self.cfg["queue_depth"])))
-            self.subs[name] = self.node.create_subscription(
-                cls, name, self._callback(name), qos, raw=True)
+            self._maybe_derive_tf(available)
+            callback = self._callback(name)
+            if self.tf is not None and name in (tf.JOINTS_TOPIC, tf.POSE_TOPIC):
+                callback = self._tf_feeding(name, cls, callback)
+            self.subs[name] = self.node.create_subscription(cls, name, callback, qos, raw=True)
             self.node.get_logger().info(f"Subscribed to topic '{name}'")
+
+    def _maybe_derive_tf(self, available) -> None:
+        """Write /tf from the joint states and the torso pose (bag/tf.py) when nobody publishes
+        /tf live (no tf2_msgs in this install) and both streams are being recorded."""
+        if self.tf is not None or not self.cfg.get("derive_tf", True) or tf.TF_TOPIC in available:
+            return
+        both = (tf.JOINTS_TOPIC, tf.POSE_TOPIC)
+        if self.requested is not None:
+            if not all(t in self.requested for t in both) or tf.TF_TOPIC in self.requested:
+                return
+        elif not all(t in available for t in both) or any(t in self.subs for t in both):
+            return      # -a: decided when both streams appear first (the bridge offers them together)
+        from .model import MODEL_URDF
+        from .tf_tree import UrdfTree
+        self.writer.add_topic(tf.TF_TOPIC, tf.TF_TYPE, [qos_to_dict(depth=100)])
+        self.tf = tf.TfFromStates(UrdfTree.from_file(MODEL_URDF))
+        self.node.get_logger().info(f"Writing {tf.TF_TOPIC} from {tf.JOINTS_TOPIC} + {tf.POSE_TOPIC} "
+                                    "(URDF forward kinematics)")
+
+    def _tf_feeding(self, name: str, cls, record):
+        """The recording callback of ``name``, which also feeds the /tf deriver."""
+        from rclpy.serialization import deserialize_message
+        write, derive, time_ns = self.writer.write, self.tf.add, time.time_ns
+
+        def feed(data, t_ns):
+            out = derive(name, deserialize_message(data, cls))
+            if out is not None:
+                write(tf.TF_TOPIC, out[1], t_ns)
+        if not self.message_info:
+            def on_message_only(data):
+                record(data)
+                feed(data, time_ns())
+            return on_message_only
+
+        def on_message(data, info):
+            record(data, info)
+            t = info.get("received_timestamp", 0) if info else 0
+            feed(data, t or time_ns())
+        return on_message
 
     def _callback(self, name: str):
         """Log time = the DDS receive time from the message info where the executor

@@ -49,6 +49,12 @@ def _prefixes() -> List[Path]:
     return [Path(p) for p in env.split(os.pathsep) if p]
 
 
+#: Definitions shipped with this package for types no PyPI wheel installs (tf2_msgs): the
+#: recorder writes /tf into bags from these (nao_sim_bridge/bag/tf.py). Used only where no
+#: installed package provides the type.
+BUNDLED_SHARE = Path(__file__).resolve().parent / "msg"
+
+
 def _share_dir(pkg: str) -> Optional[Path]:
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -58,6 +64,8 @@ def _share_dir(pkg: str) -> Optional[Path]:
             cand = prefix / "share" / pkg
             if (cand / "msg").is_dir():
                 return cand
+    if (BUNDLED_SHARE / pkg / "msg").is_dir():
+        return BUNDLED_SHARE / pkg
     return None
 
 

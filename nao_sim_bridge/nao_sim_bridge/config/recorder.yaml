@@ -20,6 +20,9 @@ recorder:
   # Output folder name when -o is not given: <prefix>_YYYY_MM_DD-HH_MM_SS (as rosbag2).
   output_prefix: rosbag2
   include_hidden_topics: false
+  # Write /tf (tf2_msgs/TFMessage) from /joint_states_20ms + /ground_truth/odom by URDF forward
+  # kinematics when both are recorded and nobody publishes /tf (no tf2_msgs in the venv).
+  derive_tf: true
   # Niceness increment of the thread that compresses and writes chunks: under
   # CPU contention the middleware's receive threads win over compression.
   writer_thread_nice: 10
