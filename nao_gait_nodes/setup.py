@@ -1,5 +1,7 @@
 """ament_python package nao_gait_nodes (also pip-installable in the embedded venv)."""
 
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "nao_gait_nodes"
@@ -12,10 +14,13 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", sorted(glob(PACKAGE + "/config/*.yaml"))),
+        ("share/" + PACKAGE + "/launch", sorted(glob("launch/*.launch.py"))),
+        ("share/" + PACKAGE + "/foxglove", sorted(glob("foxglove/*.json"))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
-    description="Gait cores (ZMP preview, 3D-LIPM, Walk2014, DMP, PoWER), leg IK, stabilizer, state manager and the gait nodes.",
+    description="Gait cores (ZMP preview, 3D-LIPM, Walk2014), leg IK, stabilizer, state manager, the gait nodes, the batch runner and the scenario runner.",
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "gait_node = nao_gait_nodes.gait_node:main",

@@ -18,6 +18,12 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- pip-installed from requirements/base.txt (no apt package of these versions) -->
+  <exec_depend>python3-mujoco</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <!-- optional: with tf2_msgs the bridge publishes /tf live (else the recorder derives it) -->
+  <exec_depend>tf2_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 5001480535
+    nanoseconds: 5006869044
   starting_time:
-    nanoseconds_since_epoch: 1797150579585073816
-  message_count: 9145
+    nanoseconds_since_epoch: 1797311821192152407
+  message_count: 9271
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -29,6 +29,28 @@ rosbag2_bagfile_information:
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
       message_count: 5001
+    - topic_metadata:
+        name: /tf
+        type: tf2_msgs/msg/TFMessage
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: keep_last
+            depth: 100
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: ""
+      message_count: 126
     - topic_metadata:
         name: /diagnostics
         type: diagnostic_msgs/msg/DiagnosticArray
@@ -344,9 +366,9 @@ rosbag2_bagfile_information:
   files:
     - path: push_standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797150579585073816
+        nanoseconds_since_epoch: 1797311821192152407
       duration:
-        nanoseconds: 5001480535
-      message_count: 9145
+        nanoseconds: 5006869044
+      message_count: 9271
   custom_data: ~
   ros_distro: jazzy

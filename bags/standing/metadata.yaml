@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4005704714
+    nanoseconds: 4172914647
   starting_time:
-    nanoseconds_since_epoch: 1797150559897992363
-  message_count: 31324
+    nanoseconds_since_epoch: 1797311811263120111
+  message_count: 31391
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -29,6 +29,28 @@ rosbag2_bagfile_information:
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
       message_count: 4001
+    - topic_metadata:
+        name: /tf
+        type: tf2_msgs/msg/TFMessage
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: keep_last
+            depth: 100
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: ""
+      message_count: 66
     - topic_metadata:
         name: /controller/joint_targets
         type: sensor_msgs/msg/JointState
@@ -72,7 +94,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 4
+      message_count: 5
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -476,9 +498,9 @@ rosbag2_bagfile_information:
   files:
     - path: standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797150559897992363
+        nanoseconds_since_epoch: 1797311811263120111
       duration:
-        nanoseconds: 4005704714
-      message_count: 31324
+        nanoseconds: 4172914647
+      message_count: 31391
   custom_data: ~
   ros_distro: jazzy

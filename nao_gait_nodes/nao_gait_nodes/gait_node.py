@@ -27,6 +27,7 @@ from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_n
                         step_index)
 from .sync import StampSync
 from .gaits import GAITS
+from .viz import plan_shapes, sole_box
 from .tiers import PlannerTier, robot_state
 
 DEFAULTS = package_config(__file__, "gait_node")
@@ -57,6 +58,8 @@ class GaitNode(Node):
         self.tier = PlannerTier(p["gait"], optional_yaml(p["gait_config"]), p["command"], p["command_at_s"])
         self.l0, self.r0 = keyframe_soles(p["keyframe"])
         self.pub_plan = contract_publisher(self, "/gait/plan")
+        self.pub_markers = contract_publisher(self, "/gait/markers") if p["publish_markers"] else None
+        self._sole_box = sole_box()
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
                                     f"gait_planner {p['gait']} (20 ms tier)", 0.02)
         self.sync = StampSync(INPUTS)
@@ -70,6 +73,27 @@ class GaitNode(Node):
         self.last_k = -1        # last sample planned
         self.last_plan = None   # its message, repeated if the sample is resent
         self.get_logger().info(f"gait planner up: gait={p['gait']} lockstep={p['lockstep']}")
+
+    def _markers(self, plan, stamp):
+        """The plan as a MarkerArray (viz.plan_shapes): footsteps, ZMP, CoM and DCM paths."""
+        from geometry_msgs.msg import Point
+        from visualization_msgs.msg import Marker, MarkerArray
+        arr = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
+        for k, sh in enumerate(plan_shapes(plan, self._sole_box)):
+            m = Marker(ns=sh["ns"], id=sh.get("id", 0), action=Marker.ADD)
+            m.header.frame_id, m.header.stamp = "world", stamp
+            m.color.r, m.color.g, m.color.b, m.color.a = sh["color"]
+            m.pose.orientation.w = 1.0
+            if sh["kind"] == "line":
+                m.type, m.scale.x = Marker.LINE_STRIP, 0.004
+                m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in sh["points"]]
+            else:
+                m.type = Marker.CUBE
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = sh["xyz"]
+                m.pose.orientation.z, m.pose.orientation.w = math.sin(sh["yaw"] / 2), math.cos(sh["yaw"] / 2)
+                m.scale.x, m.scale.y, m.scale.z = sh["size"]
+            arr.markers.append(m)
+        return arr
 
     def _on_input(self, name: str, msg) -> None:
         try:
@@ -127,6 +151,8 @@ class GaitNode(Node):
             self.last_plan = tc.plan_to_msg(plan, frame.t_s)
             self.pub_plan.publish(self.last_plan)
             self.diag.cycle(time.perf_counter() - t0)
+            if self.pub_markers is not None:
+                self.pub_markers.publish(self._markers(plan, self.last_plan.header.stamp))
         self.diag.maybe_publish()
 
 

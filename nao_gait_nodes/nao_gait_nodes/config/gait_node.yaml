@@ -10,4 +10,5 @@
     keyframe: standing          # the bridge's start keyframe: its sole poses define the world frame
     command: [0.0, 0.0, 0.0]    # scripted walk command vx [m/s], vy [m/s], wz [rad/s]
     command_at_s: 0.0           # sim time at which the scripted command is given
+    publish_markers: true       # the plan on /gait/markers (MarkerArray: footsteps, ZMP, CoM, DCM) for RViz / Foxglove
     lockstep: true              # wait for the state manager's prediction for each planner start

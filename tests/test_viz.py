@@ -1,0 +1,36 @@
+"""The plan as shapes for /gait/markers (viz.plan_shapes) and as a MarkerArray (gait node)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nao_gait_nodes.gait_api import standing_plan
+from nao_gait_nodes.viz import plan_shapes, sole_box
+
+
+def test_standing_plan_shows_two_footsteps_and_three_paths():
+    box = sole_box()
+    plan = standing_plan(0.0, 1.0, 0.02, (0.01, 0.0), 0.26, (0.0, 0.05, 0.0, 0.0), (0.0, -0.05, 0.0, 0.1))
+    shapes = plan_shapes(plan, box)
+    assert sorted(s["ns"] for s in shapes) == ["com", "dcm", "l_sole", "r_sole", "zmp"]
+    right = next(s for s in shapes if s["ns"] == "r_sole")
+    # the sole centre sits cx ahead and cy outward of the ankle, turned by the sole's yaw
+    c, s_ = np.cos(0.1), np.sin(0.1)
+    cx, cy = box["cx"], -box["cy"]
+    assert right["xyz"][:2] == pytest.approx([c * cx - s_ * cy, -0.05 + s_ * cx + c * cy])
+    assert right["size"][:2] == pytest.approx([0.10010 + 0.05466, 0.05172 + 0.03877])
+    com = next(s for s in shapes if s["ns"] == "com")
+    assert len(com["points"]) == 50 and com["points"][0][2] == pytest.approx(0.26)
+
+
+def test_gait_node_markers_are_a_marker_array():
+    from nao_gait_nodes.gait_node import GaitNode
+    plan = standing_plan(0.0, 0.2, 0.02, (0.0, 0.0), 0.26, (0.0, 0.05, 0.0, 0.0), (0.0, -0.05, 0.0, 0.0))
+
+    class Stub:           # only what _markers reads
+        _sole_box = sole_box()
+    from builtin_interfaces.msg import Time
+    arr = GaitNode._markers(Stub(), plan, Time(sec=1))
+    kinds = [(m.ns, m.type) for m in arr.markers[1:]]
+    assert arr.markers[0].action == 3 and ("l_sole", 1) in kinds and ("com", 4) in kinds
+    assert all(m.header.frame_id == "world" for m in arr.markers[1:])
