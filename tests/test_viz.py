@@ -34,3 +34,31 @@ def test_gait_node_markers_are_a_marker_array():
     kinds = [(m.ns, m.type) for m in arr.markers[1:]]
     assert arr.markers[0].action == 3 and ("l_sole", 1) in kinds and ("com", 4) in kinds
     assert all(m.header.frame_id == "world" for m in arr.markers[1:])
+
+
+def test_walk_launch_file_parses_and_declares_the_run_sh_options():
+    """`launch` is not installable here: the file is checked as Python source (the Docker image
+    runs it). Its arguments are run.sh's options."""
+    import ast
+    from pathlib import Path
+    src = (Path(__file__).resolve().parents[1] / "nao_gait_nodes" / "launch" / "walk.launch.py").read_text()
+    tree = ast.parse(src)
+    args = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign) and n.targets[0].id == "ARGS")
+    names = {k.value for k in args.value.keys}
+    assert names == {"gait", "vx", "vy", "wz", "duration", "realtime", "fast_streams", "push_at",
+                     "push_force", "bag"}
+    assert "OnProcessExit" in src and "Shutdown" in src and "generate_launch_description" in src
+
+
+def test_foxglove_layout_names_only_contract_topics():
+    import json
+    import re
+    from pathlib import Path
+
+    from nao_sim_bridge import contract
+    doc = json.loads((Path(__file__).resolve().parents[1] / "nao_gait_nodes" / "foxglove" /
+                      "nao_walk.json").read_text())
+    text = json.dumps(doc["configById"])
+    topics = set(re.findall(r'"(/[a-z_/0-9]+?)(?:\.[a-z_.]+)?"', text)) - {"/move_base_simple/goal"}
+    assert topics and all("/" + t.lstrip("/") in contract.TOPICS for t in topics), topics
+    assert doc["configById"]["3D!nao"]["layers"]["nao-urdf"]["topic"] == "/robot_description"
