@@ -11,9 +11,29 @@ py="${PYTHON:-python3}"
 req="$root/requirements"
 
 if [ -f /opt/ros/jazzy/setup.bash ] && [ -z "${NAO_FORCE_VENV:-}" ]; then
-  echo "setup_env: a real ROS 2 Jazzy install is present; build with colcon instead:" >&2
-  echo "  cd ros_ws && colcon build --symlink-install" >&2
+  # a real ROS 2 Jazzy install (the Docker image): build the colcon workspace so that
+  # ros2 run / ros2 launch and the tests find the packages
+  command -v colcon >/dev/null || { echo "setup_env: /opt/ros/jazzy is here but colcon is not:" \
+    "apt-get install python3-colcon-common-extensions" >&2; exit 1; }
+  if [ ! -f "$root/ros_ws/install/setup.bash" ] || [ -n "$(find "$root"/*/setup.py "$root"/*/package.xml \
+       -newer "$root/ros_ws/install/setup.bash" 2>/dev/null)" ]; then
+    echo "setup_env: real ROS 2 Jazzy found; building ros_ws with colcon" >&2
+    # shellcheck disable=SC1091
+    (set +u; source /opt/ros/jazzy/setup.bash; cd "$root/ros_ws" && colcon build --symlink-install >&2)
+  fi
   exit 0
+fi
+
+# prerequisites of the venv: Python >= 3.11 (requirements/lock.txt pins need it) and venv
+if ! "$py" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+  echo "setup_env: $py is $("$py" --version 2>&1 || echo missing); the pinned requirements need" \
+       "Python >= 3.11 (set PYTHON=python3.11 or install it)" >&2
+  exit 1
+fi
+if ! "$py" -c 'import venv, ensurepip' 2>/dev/null; then
+  echo "setup_env: $py has no venv/ensurepip module; install it (Debian/Ubuntu:" \
+       "apt-get install python3-venv)" >&2
+  exit 1
 fi
 
 stamp="$venv/.nao_stack_stamp"
