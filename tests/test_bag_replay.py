@@ -35,10 +35,10 @@ SLOW = [s + "_20ms" for s in SENSORS]
 TIERS = ["/gait/plan", "/gait/reference", "/gait/predicted_state", "/stabilizer/state"]
 #: bag -> (sim duration [s], stamped topics on the sample grid, unstamped topics)
 BAG_CONTENT = {
-    "standing": (2.0, FAST + MID + SLOW, ["/events", "/diagnostics"]),
-    "push_standing": (2.5, ["/clock"] + MID + SLOW, ["/events", "/diagnostics"]),
+    "standing": (2.0, FAST + MID + SLOW, ["/events", "/diagnostics", "/tf"]),
+    "push_standing": (2.5, ["/clock"] + MID + SLOW, ["/events", "/diagnostics", "/tf"]),
     "walk_zmp": (2.0, ["/clock"] + MID + SLOW + ["/gait/plan", "/gait/reference", "/stabilizer/state"],
-                 ["/gait/predicted_state", "/events", "/diagnostics"]),
+                 ["/gait/predicted_state", "/events", "/diagnostics", "/tf"]),
 }
 #: the bridge may resend its t = 0 sample once in the walking graph (bags/README.md)
 RESENT_AT_START = {"walk_zmp": 1}

@@ -151,3 +151,25 @@ def _has_tf2_msgs() -> bool:
         return True
     except ImportError:
         return False
+
+
+def test_tf_from_states_pairs_by_stamp_in_any_order():
+    from types import SimpleNamespace as NS
+
+    from nao_sim_bridge.bag.tf import POSE_TOPIC, JOINTS_TOPIC, TfFromStates
+    d = TfFromStates(UrdfTree.from_file(MODEL_URDF))
+
+    def stamp(ns):
+        return NS(sec=ns // 10**9, nanosec=ns % 10**9)
+
+    def js(ns):
+        return NS(header=NS(stamp=stamp(ns)), name=["LKneePitch"], position=[0.3])
+
+    def odom(ns):
+        p = NS(position=NS(x=0.0, y=0.0, z=0.3), orientation=NS(w=1.0, x=0.0, y=0.0, z=0.0))
+        return NS(header=NS(stamp=stamp(ns)), pose=NS(pose=p))
+    step = 5_000_000
+    outs = [d.add(POSE_TOPIC, odom(k * step)) for k in range(400)]      # poses run far ahead
+    assert not any(outs)
+    outs = [d.add(JOINTS_TOPIC, js(k * 4 * step)) for k in range(100)]
+    assert all(o is not None for o in outs) and [o[0] for o in outs] == [k * 4 * step for k in range(100)]

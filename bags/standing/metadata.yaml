@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4172914647
+    nanoseconds: 4932688379
   starting_time:
-    nanoseconds_since_epoch: 1797311811263120111
-  message_count: 31391
+    nanoseconds_since_epoch: 1797312005393295634
+  message_count: 31426
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: ""
-      message_count: 66
+      message_count: 101
     - topic_metadata:
         name: /controller/joint_targets
         type: sensor_msgs/msg/JointState
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
     - path: standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797311811263120111
+        nanoseconds_since_epoch: 1797312005393295634
       duration:
-        nanoseconds: 4172914647
-      message_count: 31391
+        nanoseconds: 4932688379
+      message_count: 31426
   custom_data: ~
   ros_distro: jazzy

@@ -90,11 +90,14 @@ class TfFromStates:
     """Pairs joint states and torso poses by stamp; each complete pair gives one TFMessage.
 
     Fed with deserialized messages (sensor_msgs/JointState, nav_msgs/Odometry);
-    :meth:`add` returns the serialized TFMessage when a pair completes, else None. Poses
-    without a matching joint sample are kept only for the last ``keep`` stamps.
+    :meth:`add` returns ``(stamp_ns, serialized TFMessage)`` when a pair completes, else None.
+    Unpaired samples are kept for the last ``keep`` stamps of each stream: the recorder takes
+    topics in bursts, so one stream may run seconds ahead of the other (measured: with the
+    0.5 ms streams recorded too, 64 kept poses lost 35 of 101 pairs; 2000 = 10 s of 5 ms
+    poses, a few hundred kB, lost none).
     """
 
-    def __init__(self, tree: UrdfTree, keep: int = 64):
+    def __init__(self, tree: UrdfTree, keep: int = 2000):
         self.tree = tree
         self.keep = keep
         self._joints: Dict[int, Dict[str, float]] = {}
