@@ -53,7 +53,7 @@ from nao_sim_bridge import contract  # noqa: E402
 from nao_sim_bridge.bag import BagReader  # noqa: E402
 from nao_sim_bridge.bag.replay import expected_count, samples_by_step  # noqa: E402
 
-ROS2 = str(Path(sys.executable).parent / "ros2")
+ROS2 = shutil.which("ros2") or str(Path(sys.executable).parent / "ros2")   # the ros2 on PATH
 PACER = ROOT / "tests" / "fixtures" / "replay_tier.py"
 DT_NS = int(round(contract.PHYSICS_DT_S * 1e9))
 SENSORS = ("/joint_states", "/sensors/imu", "/sensors/fsr/left", "/sensors/fsr/right",

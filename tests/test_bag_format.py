@@ -273,7 +273,9 @@ def test_info_text_helpers():
     assert format_file_size(0) == "0 B"
     assert format_file_size(1000) == "1000 B"
     assert format_file_size(1536) == "1.5 KiB"
-    assert format_file_size(5 * 1024 ** 3) == "5 GiB"
+    assert format_file_size(2 * 1024 ** 2) == "2.0 MiB"        # rosbag2: fixed one decimal
+    assert format_file_size(1024 ** 2 - 1) == "1024.0 KiB"     # rosbag2 rounds after dividing
+    assert format_file_size(5 * 1024 ** 3) == "5.0 GiB"
     assert format_duration(1_002_003_004) == "1.002003004"
 
 

@@ -11,6 +11,7 @@ rate = (count - 1) / sim duration: a stream of period P over [0, T] has T / P + 
 from __future__ import annotations
 
 import re
+import signal
 import subprocess
 import sys
 
@@ -37,7 +38,6 @@ DURATION_S = 3.0
 #: samples in a stall (196.3 Hz, -1.8 %) in 2 of 7 runs; the bag counts were exact in all.
 PACE_RTF = 0.15
 HZ_TOPICS = ("/joint_states_5ms", "/sensors/imu_20ms")
-HZ_WALL_S = DURATION_S / PACE_RTF + 8.0   # the run plus start-up
 TOLERANCE = 0.01
 
 
@@ -74,8 +74,8 @@ def test_every_stream_within_one_percent_of_nominal_in_sim_time(ros_domain, proc
          "-p", "lockstep_wait_topic:=/gait/reference", "-p", "lockstep_timeout_s:=30.0",
          "-p", "lockstep_resend_s:=15.0", "-p", f"duration_s:={DURATION_S!r}"],
         stdout=open(tmp_path / "bridge.log", "w"))
-    hz = {t: procs.start([ROS2, "topic", "hz", "-s", t, "--duration", str(HZ_WALL_S)])
-          for t in HZ_TOPICS}
+    # real Jazzy's `topic hz` runs until Ctrl-C (no duration flag): stopped after the run
+    hz = {t: procs.start([ROS2, "topic", "hz", "-s", t]) for t in HZ_TOPICS}
     probe = RosProbe("rates_probe")
     try:
         # the two hz subscriptions and the recorder's are there before the run starts
@@ -89,7 +89,9 @@ def test_every_stream_within_one_percent_of_nominal_in_sim_time(ros_domain, proc
         probe.close()
     log = (tmp_path / "bridge.log").read_text()
     assert bridge.returncode == 0 and "lockstep timeouts 0" in log, log
-    hz_out = {t: p.communicate(timeout=HZ_WALL_S + 30)[0] for t, p in hz.items()}
+    for p in hz.values():
+        p.send_signal(signal.SIGINT)
+    hz_out = {t: p.communicate(timeout=30)[0] for t, p in hz.items()}
     wait_until_idle(bag)
     stop(rec)
 

@@ -11,7 +11,7 @@ import time
 import pytest
 
 from fixtures.graph_helpers import (FIXTURES, ROOT, START_GRAPH, LineReader, marker,
-                                    processes_with, ros2, ros2_until)
+                                    processes_with, ros2, ros2_for, ros2_until)
 
 UP_TIMEOUT_S = 60
 #: Bound on one whole start_graph.sh run in these tests [s].
@@ -166,10 +166,9 @@ def test_real_bridge_graph_starts_and_stops(graph_env, procs, tmp_path):
                    "-t")
     assert "/clock [rosgraph_msgs/msg/Clock]" in r.stdout.splitlines(), r.stdout
     assert "/joint_states_20ms [sensor_msgs/msg/JointState]" in r.stdout.splitlines()
-    r = ros2("topic", "hz", "/joint_states_20ms", "-s", "--duration", "4", timeout=60)
-    assert r.returncode == 0, r.stderr
-    rates = re.findall(r"average rate: ([0-9.]+)\n.*window: (\d+)", r.stdout)
-    assert rates, r.stdout
+    hz_out = ros2_for(6, "topic", "hz", "/joint_states_20ms", "-s")    # Ctrl-C after 6 s
+    rates = re.findall(r"average rate: ([0-9.]+)\n.*window: (\d+)", hz_out)
+    assert rates, hz_out
     rate, window = float(rates[-1][0]), int(rates[-1][1])
     assert window >= 10
     # receive times are read from the newest /clock: a few 0.5 ms steps of jitter at the

@@ -15,7 +15,7 @@ pytest.importorskip("ros2_fallback", reason="the fallback ros2 is installed only
                                             "(ros_ws/setup_env.sh); a real ROS uses ros2cli")
 
 from fixtures.graph_helpers import (FIXTURES, ROS2, START_GRAPH, LineReader, marker,  # noqa: E402
-                                    ros2, ros2_until, wait_file_contains)
+                                    ros2, ros2_for, ros2_until, wait_file_contains)
 from ros2_fallback.hz import NS_PER_S, HzStats  # noqa: E402
 from ros2_fallback.msg_yaml import (message_to_yaml, msg_type_class,  # noqa: E402
                                     set_message_fields, yaml_to_values)
@@ -232,11 +232,10 @@ def test_hz_measures_sim_time_when_asked(cli_env, procs, tmp_path):
     _start_graph(procs, tmp_path,
                  f"tk: nao_test_fixtures talker --sim-dt-s 0.05 --period-s 0.025 --tag {mark} "
                  "--ros-args -r __node:=tk")
-    r = ros2("topic", "hz", "/chatter", "--use-sim-time", "--duration", "5", timeout=40)
-    assert r.returncode == 0, r.stderr
+    out = ros2_for(7, "topic", "hz", "/chatter", "--use-sim-time")      # Ctrl-C after 7 s
     blocks = re.findall(r"average rate: ([0-9.]+)\n\tmin: ([0-9.]+)s max: ([0-9.]+)s "
-                        r"std dev: ([0-9.]+)s window: (\d+)", r.stdout)
-    assert blocks, r.stdout
+                        r"std dev: ([0-9.]+)s window: (\d+)", out)
+    assert blocks, out
     rate, lo, hi, _std, window = blocks[-1]
     assert int(window) >= 10
     # the window's mean period telescopes to (t_last - t_first) / n: exact up to one

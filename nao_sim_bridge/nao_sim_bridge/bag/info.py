@@ -9,7 +9,6 @@ record) it still prints what it could count from the intact chunks and adds a
 from __future__ import annotations
 
 import datetime as _dt
-import math
 from pathlib import Path
 from typing import List
 
@@ -19,15 +18,14 @@ _LABEL_WIDTH = 19  # "Topic information: " and the other labels are padded to th
 
 
 def format_file_size(size_bytes: int) -> str:
-    """rosbag2's size text: B, KiB, MiB, GiB, TiB with one decimal (``1.2 MiB``)."""
+    """rosbag2's size text (rosbag2_py ``format_file_size``): divide by 1024 while >= 1024,
+    then fixed-point with 0 decimals for bytes, 1 otherwise (``512 B``, ``2.0 MiB``)."""
     units = ["B", "KiB", "MiB", "GiB", "TiB"]
-    if size_bytes <= 0:
-        return "0 B"
-    index = min(int(math.log(size_bytes, 1024)), len(units) - 1)
-    value = size_bytes / (1024 ** index)
-    value = round(value * 10) / 10
-    text = f"{value:g}" if index else f"{int(size_bytes)}"
-    return f"{text} {units[index]}"
+    size, index = float(max(size_bytes, 0)), 0
+    while size >= 1024 and index < len(units) - 1:
+        size /= 1024
+        index += 1
+    return f"{size:.{0 if index == 0 else 1}f} {units[index]}"
 
 
 def format_duration(ns: int) -> str:
@@ -48,12 +46,10 @@ def _label(name: str) -> str:
 def format_info(reader: BagReader) -> str:
     meta = reader.metadata or {}
     files = [f.name for f in reader.files]
-    if reader.path.is_dir():
-        size = sum(p.stat().st_size for p in Path(reader.path).iterdir() if p.is_file())
-    else:
-        size = reader.path.stat().st_size
+    # rosbag2 counts the data files only (metadata.yaml is not part of the bag size)
+    size = sum(Path(f).stat().st_size for f in reader.files)
     start, end = reader.start_ns, reader.end_ns
-    lines: List[str] = []
+    lines: List[str] = [""]             # rosbag2 starts the text with a blank line
     lines.append(_label("Files") + ("\n" + " " * _LABEL_WIDTH).join(files))
     lines.append(_label("Bag size") + format_file_size(size))
     lines.append(_label("Storage id") + str(meta.get("storage_identifier", "mcap")))

@@ -110,12 +110,15 @@ def build_parser() -> argparse.ArgumentParser:
     te.add_argument("--once", action="store_true", help="print the first message received "
                                                          "and then exit")
     te.add_argument("--timeout", type=float, default=None, metavar="S",
-                    help="give up after S seconds (exit 1 if --once got no message; "
+                    help="stop after S seconds, with or without a message (exit 0, as ros2cli; "
                          "default: wait forever)")
     te.add_argument("--field", help="echo only this (dotted) field of the message, "
                                     "e.g. 'header.stamp'")
-    te.add_argument("--truncate-length", "-l", type=int, default=None,
-                    help="longest length of strings and arrays before they are truncated")
+    te.add_argument("--truncate-length", "-l", type=int, default=128,
+                    help="the length to truncate arrays, bytes, and strings to (default: 128)")
+    te.add_argument("--full-length", "-f", action="store_true",
+                    help="output all elements for arrays, bytes, and strings with a length > "
+                         "'--truncate-length'")
     te.add_argument("--no-arr", action="store_true", help="don't print array fields")
     te.add_argument("--no-str", action="store_true", help="don't print string fields")
     te.add_argument("--flow-style", action="store_true", help="print collections in flow style")

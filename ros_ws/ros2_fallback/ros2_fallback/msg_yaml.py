@@ -57,7 +57,10 @@ def _convert_value(value, truncate_length, no_arr, no_str):
         return message_to_ordereddict(value, truncate_length=truncate_length,
                                       no_arr=no_arr, no_str=no_str)
     if isinstance(value, (bytes, bytearray)):
-        value = list(value)
+        # as rosidl_runtime_py: bytes print as a string of their code points ("\x01")
+        if truncate_length is not None and len(value) > truncate_length:
+            return "".join(chr(c) for c in value[:truncate_length]) + "..."
+        return "".join(chr(c) for c in value)
     if isinstance(value, array.array) or hasattr(value, "tolist"):
         value = value.tolist()
     if isinstance(value, (list, tuple)):
@@ -90,6 +93,16 @@ class _Dumper(yaml.SafeDumper):
 _Dumper.add_representer(
     OrderedDict, lambda dumper, data: dumper.represent_mapping("tag:yaml.org,2002:map",
                                                                data.items()))
+
+
+def value_to_yaml(value, *, truncate_length: int | None = None, no_arr: bool = False,
+                  no_str: bool = False, flow_style: bool = False) -> str:
+    """YAML of a field that is not a message (``ros2 topic echo --field``): a sequence of
+    messages (DiagnosticArray ``status``), an array, a number or a string."""
+    data = _convert_value(value, truncate_length, no_arr, no_str)
+    text = yaml.dump(data, Dumper=_Dumper, allow_unicode=True, width=2 ** 31 - 1,
+                     default_flow_style=flow_style, sort_keys=False)
+    return text[:-4] if text.endswith("...\n") else text
 
 
 def message_to_yaml(msg, *, truncate_length: int | None = None, no_arr: bool = False,

@@ -18,7 +18,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_sensor_data)
 
 from .hz import HzStats
-from .msg_yaml import (message_to_yaml, msg_type_class, set_message_fields, yaml_to_values)
+from .msg_yaml import (message_to_yaml, msg_type_class, set_message_fields, value_to_yaml,
+                       yaml_to_values)
 
 #: Poll period of the graph cache while waiting for discovery [s].
 GRAPH_POLL_S = 0.05
@@ -266,26 +267,23 @@ def topic_echo(args) -> int:
                 state["error"] = str(exc)
                 return
             state["n"] += 1
+            truncate = None if args.full_length else args.truncate_length
             if hasattr(value, "get_fields_and_field_types"):
-                text = message_to_yaml(value, truncate_length=args.truncate_length,
+                text = message_to_yaml(value, truncate_length=truncate,
                                        no_arr=args.no_arr, no_str=args.no_str,
                                        flow_style=args.flow_style)
             else:
-                import yaml
-                text = yaml.safe_dump(value if not hasattr(value, "tolist") else value.tolist(),
-                                      default_flow_style=args.flow_style)
-                if text.endswith("...\n"):
-                    text = text[:-4]
+                text = value_to_yaml(value, truncate_length=truncate, no_arr=args.no_arr,
+                                     no_str=args.no_str, flow_style=args.flow_style)
             sys.stdout.write(text + "---\n")
             sys.stdout.flush()
 
         node.create_subscription(cls, name, on_msg, qos)
         done = lambda: state["error"] is not None or (args.once and state["n"] >= 1)  # noqa: E731
-        got = wait_until(node, done, args.timeout)
+        wait_until(node, done, args.timeout)
         if state["error"]:
             return fail(state["error"])
-        if not got and args.once:
-            return fail(f"ros2 topic echo: no message on {name} within {args.timeout} s")
+        # --timeout without a message is not an error for ros2cli: exit 0 with nothing printed
     return 0
 
 
