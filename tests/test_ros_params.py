@@ -139,3 +139,26 @@ def test_two_namespaced_bridges_run_side_by_side(ros_domain, procs):
         assert {("nao_sim_bridge", "/nao_a"), ("nao_sim_bridge", "/nao_b")} <= nodes
     finally:
         probe.close()
+
+
+@pytest.mark.parametrize("pkg,expected", [
+    ("nao_sim_bridge", {"share/nao_sim_bridge/config": {"bridge.yaml", "recorder.yaml", "player.yaml", "sim.yaml"},
+                        "share/nao_sim_bridge/model": {"nao_v6.xml", "nao_v6.urdf", "nao_v6_params.yaml"}}),
+    ("nao_gait_nodes", {"share/nao_gait_nodes/config": {"gait_node.yaml", "state_manager_node.yaml"},
+                        "share/nao_gait_nodes/launch": {"walk.launch.py"},
+                        "share/nao_gait_nodes/foxglove": {"nao_walk.json"}}),
+])
+def test_setup_installs_params_files_model_launch_and_layout_to_share(pkg, expected, monkeypatch):
+    """What colcon / pip install under share/<pkg> (setup.py data_files), read from setup.py."""
+    import os
+    import runpy
+
+    import setuptools
+    got = {}
+    monkeypatch.setattr(setuptools, "setup", lambda **kw: got.update(kw))
+    monkeypatch.chdir(ROOT / pkg)
+    runpy.run_path(str(ROOT / pkg / "setup.py"))
+    data = {dest: files for dest, files in got["data_files"]}
+    for dest, names in expected.items():
+        assert names <= {os.path.basename(f) for f in data[dest]}, (dest, data.get(dest))
+        assert all((ROOT / pkg / f).is_file() for f in data[dest])
