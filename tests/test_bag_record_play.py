@@ -205,7 +205,8 @@ def test_cli_record_max_duration_and_info(tmp_path, ros_domain, procs):
     res = run_cli("info", bag)
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
-    assert [ln.split(":")[0] for ln in lines[:8]] == [
+    assert lines[0] == ""                               # rosbag2 starts with a blank line
+    assert [ln.split(":")[0] for ln in lines[1:9]] == [
         "Files", "Bag size", "Storage id", "ROS Distro", "Duration", "Start", "End", "Messages"]
     assert "Storage id:        mcap" in lines
     assert f"Messages:          {n}" in lines

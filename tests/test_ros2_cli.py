@@ -261,7 +261,8 @@ def test_echo_adapts_to_a_latched_publisher(cli_env, procs):
     assert r.stdout == "data: latched\n---\n"
     r = ros2("topic", "echo", "/latched", "--once", "--timeout", "3",
              "--qos-durability", "volatile")
-    assert r.returncode == 1 and "no message on /latched" in r.stderr
+    # nothing reaches a volatile reader; like ros2cli, the timeout then ends it with status 0
+    assert r.returncode == 0 and r.stdout == "", (r.returncode, r.stdout)
 
 
 def test_defers_to_a_real_ros2cli(cli_env, tmp_path):
