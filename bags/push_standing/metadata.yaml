@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 5006869044
+    nanoseconds: 5004779976
   starting_time:
-    nanoseconds_since_epoch: 1797311821192152407
+    nanoseconds_since_epoch: 1797313951008494429
   message_count: 9271
   topics_with_message_count:
     - topic_metadata:
@@ -366,9 +366,9 @@ rosbag2_bagfile_information:
   files:
     - path: push_standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797311821192152407
+        nanoseconds_since_epoch: 1797313951008494429
       duration:
-        nanoseconds: 5006869044
+        nanoseconds: 5004779976
       message_count: 9271
   custom_data: ~
   ros_distro: jazzy

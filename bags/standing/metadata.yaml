@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4932688379
+    nanoseconds: 4554990215
   starting_time:
-    nanoseconds_since_epoch: 1797312005393295634
+    nanoseconds_since_epoch: 1797313940316560022
   message_count: 31426
   topics_with_message_count:
     - topic_metadata:
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
     - path: standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797312005393295634
+        nanoseconds_since_epoch: 1797313940316560022
       duration:
-        nanoseconds: 4932688379
+        nanoseconds: 4554990215
       message_count: 31426
   custom_data: ~
   ros_distro: jazzy
