@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 6791448825
+    nanoseconds: 4586357621
   starting_time:
-    nanoseconds_since_epoch: 1797151202401765329
-  message_count: 8349
+    nanoseconds_since_epoch: 1797311655048388643
+  message_count: 8332
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -29,6 +29,50 @@ rosbag2_bagfile_information:
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
       message_count: 4001
+    - topic_metadata:
+        name: /diagnostics
+        type: diagnostic_msgs/msg/DiagnosticArray
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: unknown
+            depth: 0
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+      message_count: 15
+    - topic_metadata:
+        name: /events
+        type: diagnostic_msgs/msg/DiagnosticStatus
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: unknown
+            depth: 0
+            reliability: reliable
+            durability: transient_local
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4
+      message_count: 1
     - topic_metadata:
         name: /gait/plan
         type: trajectory_msgs/msg/MultiDOFJointTrajectory
@@ -160,7 +204,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /joint_states_5ms
         type: sensor_msgs/msg/JointState
@@ -182,7 +226,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/cells_20ms
         type: sensor_msgs/msg/JointState
@@ -204,7 +248,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/cells_5ms
         type: sensor_msgs/msg/JointState
@@ -226,7 +270,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/left_20ms
         type: geometry_msgs/msg/WrenchStamped
@@ -248,7 +292,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/left_5ms
         type: geometry_msgs/msg/WrenchStamped
@@ -270,7 +314,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/right_20ms
         type: geometry_msgs/msg/WrenchStamped
@@ -292,7 +336,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/right_5ms
         type: geometry_msgs/msg/WrenchStamped
@@ -314,7 +358,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/imu_20ms
         type: sensor_msgs/msg/Imu
@@ -336,7 +380,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/imu_5ms
         type: sensor_msgs/msg/Imu
@@ -358,7 +402,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /stabilizer/state
         type: trajectory_msgs/msg/MultiDOFJointTrajectory
@@ -380,51 +424,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
-      message_count: 402
-    - topic_metadata:
-        name: /diagnostics
-        type: diagnostic_msgs/msg/DiagnosticArray
-        serialization_format: cdr
-        offered_qos_profiles:
-          - history: unknown
-            depth: 0
-            reliability: reliable
-            durability: volatile
-            deadline:
-              sec: 9223372036
-              nsec: 854775807
-            lifespan:
-              sec: 9223372036
-              nsec: 854775807
-            liveliness: automatic
-            liveliness_lease_duration:
-              sec: 9223372036
-              nsec: 854775807
-            avoid_ros_namespace_conventions: false
-        type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 21
-    - topic_metadata:
-        name: /events
-        type: diagnostic_msgs/msg/DiagnosticStatus
-        serialization_format: cdr
-        offered_qos_profiles:
-          - history: unknown
-            depth: 0
-            reliability: reliable
-            durability: transient_local
-            deadline:
-              sec: 9223372036
-              nsec: 854775807
-            lifespan:
-              sec: 9223372036
-              nsec: 854775807
-            liveliness: automatic
-            liveliness_lease_duration:
-              sec: 9223372036
-              nsec: 854775807
-            avoid_ros_namespace_conventions: false
-        type_description_hash: RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4
-      message_count: 1
+      message_count: 401
   compression_format: ""
   compression_mode: ""
   relative_file_paths:
@@ -432,9 +432,9 @@ rosbag2_bagfile_information:
   files:
     - path: walk_zmp_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797151202401765329
+        nanoseconds_since_epoch: 1797311655048388643
       duration:
-        nanoseconds: 6791448825
-      message_count: 8349
+        nanoseconds: 4586357621
+      message_count: 8332
   custom_data: ~
   ros_distro: jazzy

@@ -63,26 +63,105 @@ def rot_z(a: float) -> np.ndarray:
 
 def rot_axis(n: np.ndarray, a: float) -> np.ndarray:
     """Rodrigues rotation about the unit axis n by angle a."""
-    c, s = math.cos(a), math.sin(a)
-    x, y, z = n
-    C = 1.0 - c
-    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+    return np.array(_raxis(tuple(float(x) for x in n), a)).reshape(3, 3)
 
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+    return np.array(rpy_t(roll, pitch, yaw)).reshape(3, 3)
 
 
 def sole_in_torso(sole_xyzyaw, torso_pos, torso_rpy) -> Tuple[np.ndarray, np.ndarray]:
     """A flat sole pose (x, y, z, yaw) in the world -> (position, rotation) in the torso frame."""
-    s = np.asarray(sole_xyzyaw, dtype=float)
-    Rt = rpy_matrix(*torso_rpy)
-    p = Rt.T @ (s[:3] - np.asarray(torso_pos, dtype=float))
-    R = Rt.T @ rot_z(s[3])
-    return p, R
+    p, R = sole_in_torso_t(sole_xyzyaw, torso_pos, rpy_t(*torso_rpy))
+    return np.array(p), np.array(R).reshape(3, 3)
+
+
+# ---------------------------------------------------------------- scalar core
+# The 0.5 ms stabilizer runs FK and IK every physics step. On 3x3 matrices, creating NumPy
+# arrays costs far more than the arithmetic, so the cores below use plain floats (math module):
+# a rotation is a row-major 9-tuple (r00, r01, r02, r10, ..., r22), a vector a 3-tuple.
+# The NumPy functions above and the LegKinematics methods wrap them (same results).
+
+def _raxis(n, a: float) -> tuple:
+    """Rodrigues rotation about the unit axis n by angle a (9-tuple)."""
+    c, s = math.cos(a), math.sin(a)
+    x, y, z = n
+    C = 1.0 - c
+    return (c + x * x * C, x * y * C - z * s, x * z * C + y * s,
+            y * x * C + z * s, c + y * y * C, y * z * C - x * s,
+            z * x * C - y * s, z * y * C + x * s, c + z * z * C)
+
+
+def rpy_t(roll: float, pitch: float, yaw: float) -> tuple:
+    """Rz(yaw) Ry(pitch) Rx(roll) as a 9-tuple."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp, cp * sr, cp * cr)
+
+
+def mat_vec(R, v) -> tuple:
+    """R v."""
+    x, y, z = v
+    return (R[0] * x + R[1] * y + R[2] * z, R[3] * x + R[4] * y + R[5] * z,
+            R[6] * x + R[7] * y + R[8] * z)
+
+
+def mat_t_vec(R, v) -> tuple:
+    """R^T v."""
+    x, y, z = v
+    return (R[0] * x + R[3] * y + R[6] * z, R[1] * x + R[4] * y + R[7] * z,
+            R[2] * x + R[5] * y + R[8] * z)
+
+
+def mat_t_rot_z(R, a: float) -> tuple:
+    """R^T Rz(a)."""
+    c, s = math.cos(a), math.sin(a)
+    # columns of Rz(a): (c, s, 0), (-s, c, 0), (0, 0, 1); row i of R^T = column i of R
+    return (R[0] * c + R[3] * s, -R[0] * s + R[3] * c, R[6],
+            R[1] * c + R[4] * s, -R[1] * s + R[4] * c, R[7],
+            R[2] * c + R[5] * s, -R[2] * s + R[5] * c, R[8])
+
+
+def _post_rx(R, a: float) -> tuple:
+    """R Rx(a): column 1 -> c·col1 + s·col2, column 2 -> -s·col1 + c·col2."""
+    c, s = math.cos(a), math.sin(a)
+    return (R[0], c * R[1] + s * R[2], -s * R[1] + c * R[2],
+            R[3], c * R[4] + s * R[5], -s * R[4] + c * R[5],
+            R[6], c * R[7] + s * R[8], -s * R[7] + c * R[8])
+
+
+def _post_ry(R, a: float) -> tuple:
+    """R Ry(a): column 0 -> c·col0 - s·col2, column 2 -> s·col0 + c·col2."""
+    c, s = math.cos(a), math.sin(a)
+    return (c * R[0] - s * R[2], R[1], s * R[0] + c * R[2],
+            c * R[3] - s * R[5], R[4], s * R[3] + c * R[5],
+            c * R[6] - s * R[8], R[7], s * R[6] + c * R[8])
+
+
+def _post_rz(R, a: float) -> tuple:
+    """R Rz(a): column 0 -> c·col0 + s·col1, column 1 -> -s·col0 + c·col1."""
+    c, s = math.cos(a), math.sin(a)
+    return (c * R[0] + s * R[1], -s * R[0] + c * R[1], R[2],
+            c * R[3] + s * R[4], -s * R[3] + c * R[4], R[5],
+            c * R[6] + s * R[7], -s * R[6] + c * R[7], R[8])
+
+
+def _as_rot(R) -> tuple:
+    """A 3x3 rotation (array or nested sequence) or a 9-tuple -> 9-tuple of floats."""
+    if isinstance(R, tuple) and len(R) == 9:
+        return R
+    return tuple(float(x) for x in np.asarray(R, dtype=float).reshape(9))
+
+
+def sole_in_torso_t(sole_xyzyaw, torso_pos, Rt) -> Tuple[tuple, tuple]:
+    """sole_in_torso with the torso rotation Rt given as a 9-tuple; returns (3-tuple, 9-tuple)."""
+    x, y, z, yaw = (float(v) for v in sole_xyzyaw[:4])
+    tx, ty, tz = (float(v) for v in torso_pos[:3])
+    return mat_t_vec(Rt, (x - tx, y - ty, z - tz)), mat_t_rot_z(Rt, yaw)
 
 
 class LegKinematics:
@@ -105,19 +184,34 @@ class LegKinematics:
         self.com_offset = np.asarray(self.cfg["com_offset_torso_m"], dtype=float)
         self._nx = {k: np.cross(a, [1.0, 0.0, 0.0]) for k, a in self.axis.items()}
         self._tol = float(self.cfg["yaw_residual_tol"])
+        # the same constants as floats for the scalar core
+        self._hip_t = {k: tuple(float(x) for x in v) for k, v in self.hip.items()}
+        self._axis_t = {k: tuple(float(x) for x in v) for k, v in self.axis.items()}
+        self._nx_t = {k: tuple(float(x) for x in v) for k, v in self._nx.items()}
+        self.com_offset_t = tuple(float(x) for x in self.com_offset)
+        self._reach_max = self.l1 + self.l2 - float(self.cfg["reach_margin_m"])
+        self._min_knee = float(self.cfg["min_knee_rad"])
+        self._iters = int(self.cfg["yaw_residual_iterations"])
+        self._lead = self.cfg["hyp_leader"]
+        self._follow = "right" if self._lead == "left" else "left"
 
     # ---------------------------------------------------------------- FK
     def fk(self, side: str, q6) -> Tuple[np.ndarray, np.ndarray]:
         """Sole (position, rotation) in the torso frame for the 6 joints of one leg
         (HipYawPitch, HipRoll, HipPitch, KneePitch, AnklePitch, AnkleRoll)."""
-        q0, q1, q2, q3, q4, q5 = (float(v) for v in q6)
-        R = rot_axis(self.axis[side], q0) @ rot_x(q1) @ rot_y(q2)
-        p = self.hip[side] + R @ np.array([0.0, 0.0, -self.l1])
-        R = R @ rot_y(q3)
-        p = p + R @ np.array([0.0, 0.0, -self.l2])
-        R = R @ rot_y(q4) @ rot_x(q5)
-        p = p + R @ np.array([0.0, 0.0, -self.foot_h])
-        return p, R
+        p, R = self.fk_t(side, *(float(v) for v in q6))
+        return np.array(p), np.array(R).reshape(3, 3)
+
+    def fk_t(self, side: str, q0: float, q1: float, q2: float, q3: float, q4: float, q5: float):
+        """fk on floats: (position 3-tuple, rotation 9-tuple)."""
+        R = _post_ry(_post_rx(_raxis(self._axis_t[side], q0), q1), q2)
+        px, py, pz = self._hip_t[side]
+        l1, l2, fh = self.l1, self.l2, self.foot_h
+        px, py, pz = px - l1 * R[2], py - l1 * R[5], pz - l1 * R[8]          # p += R (0, 0, -l1)
+        R = _post_ry(R, q3)
+        px, py, pz = px - l2 * R[2], py - l2 * R[5], pz - l2 * R[8]
+        R = _post_rx(_post_ry(R, q4), q5)
+        return (px - fh * R[2], py - fh * R[5], pz - fh * R[8]), R
 
     def fk_joints(self, q26) -> dict:
         """Both soles from a 26-vector in JOINT_NAMES order: {'left': (p, R), 'right': (p, R)}."""
@@ -125,41 +219,64 @@ class LegKinematics:
         return {s: self.fk(s, q[LEG_SLOTS[s]]) for s in SIDES}
 
     # ---------------------------------------------------------------- IK
+    def _hip_from_foot(self, side, p, R) -> tuple:
+        """v = -R^T a with the ankle point a = p - hip + R e_z foot_h (sole z-axis up)."""
+        hx, hy, hz = self._hip_t[side]
+        fh = self.foot_h
+        ax, ay, az = p[0] - hx + R[2] * fh, p[1] - hy + R[5] * fh, p[2] - hz + R[8] * fh
+        return (-(R[0] * ax + R[3] * ay + R[6] * az), -(R[1] * ax + R[4] * ay + R[7] * az),
+                -(R[2] * ax + R[5] * ay + R[8] * az))
+
     def _leg_given_q0(self, side, p, R, q0, clamp=False):
-        """5-DoF solution with fixed q0; returns (q6, residual = x of the roll·pitch y-column)."""
-        hip = self.hip[side]
-        a = p - hip + R[:, 2] * self.foot_h          # ankle point rel. hip (sole z-axis up)
-        v = -(R.T @ a)                               # hip seen from the foot frame
-        q5 = math.atan2(v[1], v[2])
-        L = math.sqrt(float(v @ v))
+        """5-DoF solution with fixed q0 (p 3-tuple, R 9-tuple);
+        returns (q6 tuple, residual = x of the roll·pitch y-column)."""
+        vx, vy, vz = self._hip_from_foot(side, p, R)   # hip seen from the foot frame
+        q5 = math.atan2(vy, vz)
+        L = math.sqrt(vx * vx + vy * vy + vz * vz)
         l1, l2 = self.l1, self.l2
         if clamp:
-            L_max = l1 + l2 - float(self.cfg["reach_margin_m"])
+            L_max = self._reach_max
             if L > L_max:                            # pull the ankle towards the hip
-                v = v * (L_max / L)
+                k = L_max / L
+                vx, vy, vz = vx * k, vy * k, vz * k
                 L = L_max
         if L > l1 + l2 or L < abs(l1 - l2):
             raise ValueError(f"{side} sole target out of reach: hip-ankle distance {L:.4f} m "
                              f"(limits {abs(l1 - l2):.4f}..{l1 + l2:.4f})")
         ck = (l1 * l1 + l2 * l2 - L * L) / (2 * l1 * l2)
         q3 = math.pi - math.acos(max(-1.0, min(1.0, ck)))
-        q3 = max(q3, float(self.cfg["min_knee_rad"]))
+        q3 = max(q3, self._min_knee)
         cb = (l2 * l2 + L * L - l1 * l1) / (2 * l2 * L)
         beta = math.acos(max(-1.0, min(1.0, cb)))     # tibia vs. ankle-hip line
-        q4 = -(math.atan2(v[0], math.hypot(v[1], v[2])) + beta)
-        M = rot_axis(self.axis[side], q0).T @ R @ rot_x(-q5)
-        q1 = math.atan2(M[2, 1], M[1, 1])
-        q234 = math.atan2(M[0, 2], M[0, 0])
+        q4 = -(math.atan2(vx, math.hypot(vy, vz)) + beta)
+        # M = Raxis(q0)^T R Rx(-q5); only the five entries used below are formed
+        A = _raxis(self._axis_t[side], q0)
+        n00 = A[0] * R[0] + A[3] * R[3] + A[6] * R[6]
+        n01 = A[0] * R[1] + A[3] * R[4] + A[6] * R[7]
+        n02 = A[0] * R[2] + A[3] * R[5] + A[6] * R[8]
+        n11 = A[1] * R[1] + A[4] * R[4] + A[7] * R[7]
+        n12 = A[1] * R[2] + A[4] * R[5] + A[7] * R[8]
+        n21 = A[2] * R[1] + A[5] * R[4] + A[8] * R[7]
+        n22 = A[2] * R[2] + A[5] * R[5] + A[8] * R[8]
+        c, s = math.cos(q5), math.sin(q5)             # Rx(-q5): col1 -> c·col1 - s·col2, col2 -> s·col1 + c·col2
+        m01 = n01 * c - n02 * s
+        q1 = math.atan2(n21 * c - n22 * s, n11 * c - n12 * s)
+        q234 = math.atan2(n01 * s + n02 * c, n00)
         q2 = q234 - q3 - q4
-        return np.array([q0, q1, q2, q3, q4, q5]), M[0, 1]
+        return (q0, q1, q2, q3, q4, q5), m01
 
     def hyp_for(self, side, p, R) -> float:
         """The HipYawPitch that lets this leg reach (p, R) exactly (closed form, branch near 0)."""
-        a = p - self.hip[side] + R[:, 2] * self.foot_h
-        v = -(R.T @ a)
-        q5 = math.atan2(v[1], v[2])
-        u = R @ np.array([0.0, math.cos(q5), -math.sin(q5)])
-        q0 = math.atan2(-u[0], float(self._nx[side] @ u))
+        p, R = tuple(float(x) for x in p[:3]), _as_rot(R)
+        return self._hyp_for_t(side, p, R)
+
+    def _hyp_for_t(self, side, p, R) -> float:
+        _, vy, vz = self._hip_from_foot(side, p, R)
+        q5 = math.atan2(vy, vz)
+        c, s = math.cos(q5), -math.sin(q5)
+        u0, u1, u2 = R[1] * c + R[2] * s, R[4] * c + R[5] * s, R[7] * c + R[8] * s   # R (0, cos q5, -sin q5)
+        nx = self._nx_t[side]
+        q0 = math.atan2(-u0, nx[0] * u0 + nx[1] * u1 + nx[2] * u2)
         if q0 > math.pi / 2:
             q0 -= math.pi
         elif q0 < -math.pi / 2:
@@ -172,36 +289,52 @@ class LegKinematics:
         clamp: a target beyond the leg's reach (minus reach_margin_m) is pulled towards the hip
         instead of raising ValueError (for control loops).
         Returns (q_left6, q_right6, yaw_residual_rad of the follower leg)."""
-        poses = {"left": l_pose, "right": r_pose}
-        lead = self.cfg["hyp_leader"]
-        follow = "right" if lead == "left" else "left"
-        pl, Rl = (np.asarray(x, dtype=float) for x in poses[lead])
-        q0 = self.hyp_for(lead, pl, Rl)
+        poses = [(tuple(float(x) for x in p[:3]), _as_rot(R)) for p, R in (l_pose, r_pose)]
+        ql, qr, delta = self.ik_t(poses[0], poses[1], clamp)
+        return np.array(ql), np.array(qr), delta
+
+    def ik_t(self, l_pose, r_pose, clamp: bool = False):
+        """ik on floats: poses as (3-tuple, 9-tuple); returns (q_left 6-tuple, q_right 6-tuple, residual)."""
+        lead, follow = self._lead, self._follow
+        pl, Rl = l_pose if lead == "left" else r_pose
+        pf, Rf = r_pose if lead == "left" else l_pose
+        q0 = self._hyp_for_t(lead, pl, Rl)
         q_lead, _ = self._leg_given_q0(lead, pl, Rl, q0, clamp)
-        pf, Rf = (np.asarray(x, dtype=float) for x in poses[follow])
-        # follower: rotate its sole about its own vertical until the residual vanishes
+        # follower: rotate its sole about its own vertical until the residual vanishes (Newton
+        # steps on the residual alone; the full leg solution only for the final yaw)
         delta = 0.0
         qf, res = self._leg_given_q0(follow, pf, Rf, q0, clamp)
-        for _ in range(int(self.cfg["yaw_residual_iterations"])):
+        if abs(res) < self._tol:
+            return (q_lead, qf, delta) if lead == "left" else (qf, q_lead, delta)
+        for _ in range(self._iters):
             if abs(res) < self._tol:
                 break
             h = 1e-6
-            _, res_h = self._leg_given_q0(follow, pf, Rf @ rot_z(delta + h), q0, clamp)
-            d = (res_h - res) / h
+            d = (self._residual(follow, pf, _post_rz(Rf, delta + h), q0) - res) / h
             if d == 0.0:
                 break
             delta -= res / d
-            qf, res = self._leg_given_q0(follow, pf, Rf @ rot_z(delta), q0, clamp)
+            res = self._residual(follow, pf, _post_rz(Rf, delta), q0)
+        qf, _ = self._leg_given_q0(follow, pf, _post_rz(Rf, delta), q0, clamp)
         return (q_lead, qf, delta) if lead == "left" else (qf, q_lead, delta)
+
+    def _residual(self, side, p, R, q0) -> float:
+        """The residual of :meth:`_leg_given_q0` alone (the same arithmetic, nothing else)."""
+        _, vy, vz = self._hip_from_foot(side, p, R)
+        q5 = math.atan2(vy, vz)
+        A = _raxis(self._axis_t[side], q0)
+        n01 = A[0] * R[1] + A[3] * R[4] + A[6] * R[7]
+        n02 = A[0] * R[2] + A[3] * R[5] + A[6] * R[8]
+        return n01 * math.cos(q5) - n02 * math.sin(q5)
 
     def ik_world(self, l_sole, r_sole, torso_pos, torso_rpy, out: Optional[np.ndarray] = None,
                  clamp: bool = False):
         """Sole poses (x, y, z, yaw) and torso pose in the world -> 26-vector (leg slots filled).
 
         ``out``: a 26-vector whose leg slots are overwritten (others untouched)."""
-        lp = sole_in_torso(l_sole, torso_pos, torso_rpy)
-        rp = sole_in_torso(r_sole, torso_pos, torso_rpy)
-        ql, qr, _ = self.ik(lp, rp, clamp)
+        Rt = rpy_t(*torso_rpy)
+        ql, qr, _ = self.ik_t(sole_in_torso_t(l_sole, torso_pos, Rt),
+                              sole_in_torso_t(r_sole, torso_pos, Rt), clamp)
         if out is None:
             out = np.zeros(len(contract.JOINT_NAMES))
         out[LEG_SLOTS["left"]] = ql
@@ -211,7 +344,12 @@ class LegKinematics:
     def torso_for_com(self, com_world, torso_rpy) -> np.ndarray:
         """Torso origin that puts the CoM at ``com_world``, with the CoM modelled as the fixed
         offset ``com_offset_torso_m`` in the torso frame (the stabilizer corrects the rest)."""
-        return np.asarray(com_world, dtype=float) - rpy_matrix(*torso_rpy) @ self.com_offset
+        return np.array(self.torso_for_com_t(com_world, rpy_t(*torso_rpy)))
+
+    def torso_for_com_t(self, com_world, Rt) -> tuple:
+        """torso_for_com with the torso rotation as a 9-tuple; returns a 3-tuple."""
+        ox, oy, oz = mat_vec(Rt, self.com_offset_t)
+        return float(com_world[0]) - ox, float(com_world[1]) - oy, float(com_world[2]) - oz
 
 
 class CoMModel:

@@ -34,15 +34,21 @@ from nao_sim_bridge import contract
 from nao_sim_bridge.controller import JointCommand, SensorFrame
 from nao_gait_nodes.footsteps import load_config
 from nao_gait_nodes.gait_api import Reference
-from nao_gait_nodes.kinematics import (LEG_SLOTS, LegKinematics, _params_yaml, rot_z, rpy_matrix,
-                                       sole_in_torso)
+from nao_gait_nodes.kinematics import (LEG_SLOTS, LegKinematics, _params_yaml, mat_t_rot_z, mat_t_vec,
+                                       mat_vec, rpy_t, sole_in_torso_t)
 
 _I = {n: contract.JOINT_NAMES.index(n) for n in contract.JOINT_NAMES}
+_LEG = {side: [int(i) for i in slots] for side, slots in LEG_SLOTS.items()}   # plain ints for lists
+
+
+def _floats(x) -> list:
+    """A sequence of numbers as a list of Python floats."""
+    return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
 
 
 def quat_to_rp(q) -> tuple:
     """Roll and pitch (ZYX Euler) of a wxyz quaternion."""
-    w, x, y, z = (float(v) for v in q)
+    w, x, y, z = map(float, q)
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
     return roll, pitch
@@ -109,7 +115,22 @@ class Stabilizer:
         self.poly = {1: (sole["heel_x"] + mg, sole["toe_x"] - mg, sole["inner_y"] + mg, sole["outer_y"] - mg),
                      -1: (sole["heel_x"] + mg, sole["toe_x"] - mg, -sole["outer_y"] + mg, -sole["inner_y"] - mg)}
         self._alpha = 1.0 - math.exp(-2 * math.pi * float(c["gyro_lowpass_hz"]) * self.dt)
+        # the settings the 0.5 ms step reads, as plain floats (read once here)
+        self._kinematic = c["error_estimate"] == "kinematic"
+        self._every = max(1, int(c["ik_every_n"]))
+        self._tilt_comp = bool(c["swing_tilt_compensation"])
+        self._swing_measured = c["swing_relative_to"] == "measured"
+        self._gv = float(c["virtual_torque_gain"])
+        self._w_ret = 2 * math.pi * float(c["virtual_return_hz"])
+        self._dc_lim = float(c["virtual_offset_limit_m"])
+        self._ankle_lim = float(c["ankle_offset_limit_rad"])
+        self._share_single = float(c["torque_ratio_single"])
+        self._share_double = 0.5 * float(c["torque_ratio_double"])
+        self._hip_roll = float(c["support_hip_roll_rad"])
+        self._kx_t = tuple(float(v) for v in self._kx)
+        self._kv_t = tuple(float(v) for v in self._kv)
         self.ref: Optional[Reference] = None
+        self._r = None
         self.status = {}
         self._q = np.zeros(26)
         self._hold = np.zeros(26)
@@ -117,19 +138,23 @@ class Stabilizer:
     # ------------------------------------------------------------------ Controller API
     def reset(self, frame: SensorFrame, keyframe_positions: np.ndarray) -> None:
         self._hold = np.array(keyframe_positions, dtype=float)
+        self._hold_list = self._hold.tolist()
         self._q = self._hold.copy()
-        self._gyro = np.zeros(3)
-        self._dv_f = np.zeros(2)
+        self._gyro = (0.0, 0.0, 0.0)
+        self._dv_f = (0.0, 0.0)
         self._dx_prev = None
         self.dc = np.zeros(2)         # desired-CoM correction by the virtual torque [m]
         self.dcv = np.zeros(2)
+        self._dc = (0.0, 0.0)         # the same two as floats (the 0.5 ms step works on these)
+        self._dcv = (0.0, 0.0)
         self._n = 0
-        self._ik = self._hold.copy()
+        self._ik = self._hold_list
         self.status = {"tau_stab": np.zeros(2), "tau_gr": np.zeros(2), "tau_virt": np.zeros(2),
                        "virt_acc": np.zeros(2), "dx": np.zeros(2), "zmp_cmd": np.zeros(2)}
 
     def set_reference(self, reference: Reference) -> None:
         self.ref = reference
+        self._r = _ScalarReference(reference, self)
         self._n = 0                   # new reference: recompute the IK at the next step
 
     # ------------------------------------------------------------------ pieces (testable)
@@ -145,22 +170,22 @@ class Stabilizer:
         (IMU roll/pitch + FK of the measured legs, CoM = torso + com_offset) minus desired.
         Unlike z_0·Δθ it also sees the upper body rotating against the legs (joint sag)."""
         roll, pitch = quat_to_rp(frame.torso_quat)
-        yaw = math.atan2(math.sin(ref.l_sole[3]) + math.sin(ref.r_sole[3]),
-                         math.cos(ref.l_sole[3]) + math.cos(ref.r_sole[3]))
-        Rt = rpy_matrix(roll, pitch, yaw)
-        if ref.support > 0.5:
-            feet = (("left", ref.l_sole),)
-        elif ref.support < -0.5:
-            feet = (("right", ref.r_sole),)
-        else:
-            feet = (("left", ref.l_sole), ("right", ref.r_sole))
-        err = np.zeros(2)
-        q = np.asarray(frame.joint_pos)
-        for side, sole in feet:
-            p, _ = self.kin.fk(side, q[LEG_SLOTS[side]])
-            meas = Rt @ (self.kin.com_offset - p)
-            err += meas[:2] - (np.asarray(com_ref[:2]) - np.asarray(sole[:2]))
-        return err / len(feet)
+        r = self._r if self._r is not None and self._r.ref is ref else _ScalarReference(ref, self)
+        ex, ey = self._kinematic_error_t(r, np.asarray(frame.joint_pos, float).tolist(), roll, pitch,
+                                         float(com_ref[0]), float(com_ref[1]))
+        return np.array([ex, ey])
+
+    def _kinematic_error_t(self, r, q, roll, pitch, cx, cy):
+        Rt = rpy_t(roll, pitch, r.yaw)
+        ox, oy, oz = self.kin.com_offset_t
+        ex = ey = 0.0
+        for side, sole in r.feet:
+            p, _ = self.kin.fk_t(side, *[q[i] for i in _LEG[side]])
+            mx, my, _ = mat_vec(Rt, (ox - p[0], oy - p[1], oz - p[2]))
+            ex += mx - (cx - sole[0])
+            ey += my - (cy - sole[1])
+        n = len(r.feet)
+        return ex / n, ey / n
 
     def stabilizing_torque(self, dx, dv) -> np.ndarray:
         """Eq. (1): τ_stab = −k_x Δx − k_v Δẋ (per axis; k_x scaled by kx_scale·axis_gain_scale,
@@ -169,29 +194,7 @@ class Stabilizer:
 
     def support_polygon_clamp(self, p, ref: Reference) -> np.ndarray:
         """Saturate a world ZMP to the support polygon of ``ref`` (foot rectangle(s))."""
-        if ref.support > 0.5:
-            feet = ((1, ref.l_sole),)
-        elif ref.support < -0.5:
-            feet = ((-1, ref.r_sole),)
-        else:
-            feet = ((1, ref.l_sole), (-1, ref.r_sole))
-        if len(feet) == 1:
-            return self._clamp_foot(p, *feet[0])
-        # double support: the box spanned by the two foot rectangles (yaws ~ equal when walking)
-        yaw = 0.5 * (ref.l_sole[3] + ref.r_sole[3])
-        c, s = math.cos(yaw), math.sin(yaw)
-        lo, hi = np.array([np.inf, np.inf]), -np.array([np.inf, np.inf])
-        for side, f in feet:
-            x0, x1, y0, y1 = self.poly[side]
-            for cx in (x0, x1):
-                for cy in (y0, y1):
-                    fc, fs = math.cos(f[3]), math.sin(f[3])
-                    wx, wy = f[0] + fc * cx - fs * cy, f[1] + fs * cx + fc * cy
-                    u = np.array([c * wx + s * wy, -s * wx + c * wy])
-                    lo, hi = np.minimum(lo, u), np.maximum(hi, u)
-        u = np.array([c * p[0] + s * p[1], -s * p[0] + c * p[1]])
-        u = np.clip(u, lo, hi)
-        return np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
+        return np.array(_ScalarReference(ref, self).clamp(float(p[0]), float(p[1])))
 
     def _clamp_foot(self, p, side, f):
         c, s = math.cos(f[3]), math.sin(f[3])
@@ -199,15 +202,22 @@ class Stabilizer:
         u, v = c * dx + s * dy, -s * dx + c * dy
         x0, x1, y0, y1 = self.poly[side]
         u, v = min(max(u, x0), x1), min(max(v, y0), y1)
-        return np.array([f[0] + c * u - s * v, f[1] + s * u + c * v])
+        return f[0] + c * u - s * v, f[1] + s * u + c * v
 
     def model_zmp(self, tau_stab, ref: Reference):
         """§III-B: (τ_GR, τ_virt, saturated ZMP) for τ_stab about the reference ZMP."""
-        p_tau = -np.asarray(tau_stab) / (self.m * self.g)          # eq. (3)
-        p_sat = self.support_polygon_clamp(ref.zmp + p_tau, ref)
-        tau_gr = -self.m * self.g * (p_sat - ref.zmp)
-        tau_virt = -(np.asarray(tau_stab) - tau_gr)
-        return tau_gr, tau_virt, p_sat
+        r = self._r if self._r is not None and self._r.ref is ref else _ScalarReference(ref, self)
+        tau_gr, tau_virt, p_sat = self._model_zmp_t((float(tau_stab[0]), float(tau_stab[1])), r)
+        return np.array(tau_gr), np.array(tau_virt), np.array(p_sat)
+
+    def _model_zmp_t(self, tau_stab, r):
+        mg = self.m * self.g
+        t0, t1 = tau_stab
+        zx, zy = r.zmp
+        px, py = r.clamp(zx + -t0 / mg, zy + -t1 / mg)                  # eq. (3): p_τ = −τ/(m g)
+        neg_mg = -self.m * self.g
+        g0, g1 = neg_mg * (px - zx), neg_mg * (py - zy)
+        return (g0, g1), (-(t0 - g0), -(t1 - g1)), (px, py)
 
     def plain_ik(self, ref: Reference, com_xy=None, out=None, measured=None) -> np.ndarray:
         """Joint targets from the reference (CoM -> torso, soles), no feedback.
@@ -216,96 +226,179 @@ class Stabilizer:
         placed relative to where the support sole actually is (FK of the measured support leg)
         and kept level in the world given the measured torso tilt, so a tilted body neither
         drives the swing toe into the floor nor misplaces the step (swing_tilt_compensation)."""
-        com = np.array(ref.com, dtype=float)
-        if com_xy is not None:
-            com[:2] = com_xy
-        yaw = math.atan2(math.sin(ref.l_sole[3]) + math.sin(ref.r_sole[3]),
-                         math.cos(ref.l_sole[3]) + math.cos(ref.r_sole[3]))
-        rpy = (0.0, float(ref.torso_pitch), yaw)
-        torso = self.kin.torso_for_com(com, rpy)
+        r = self._r if self._r is not None and self._r.ref is ref else _ScalarReference(ref, self)
+        cx, cy = (r.com[0], r.com[1]) if com_xy is None else (float(com_xy[0]), float(com_xy[1]))
+        if measured is not None:
+            qm, roll, pitch = measured
+            measured = (np.asarray(qm, float).tolist(), float(roll), float(pitch))
+        ql, qr = self._plain_ik_t(r, cx, cy, measured)
         q = self._hold.copy() if out is None else out
-        if measured is None or abs(ref.support) < 0.5:
-            return self.kin.ik_world(ref.l_sole, ref.r_sole, torso, rpy, out=q, clamp=True)
-        qm, roll, pitch = measured
-        sup, swg = ("left", "right") if ref.support > 0 else ("right", "left")
-        soles = {"left": ref.l_sole, "right": ref.r_sole}
-        pose = {sup: sole_in_torso(soles[sup], torso, rpy)}
-        Rt = rpy_matrix(roll, pitch, yaw)
-        if self.cfg["swing_relative_to"] == "measured":
-            p_sup, _ = self.kin.fk(sup, np.asarray(qm)[LEG_SLOTS[sup]])
-        else:                      # the desired support sole, seen from the tilted torso
-            p_sup = rpy_matrix(roll, pitch, yaw).T @ (np.asarray(soles[sup][:3]) - torso)
-        d = np.asarray(soles[swg][:3]) - np.asarray(soles[sup][:3])
-        pose[swg] = (p_sup + Rt.T @ d, Rt.T @ rot_z(float(soles[swg][3])))
-        ql, qr, _ = self.kin.ik(pose["left"], pose["right"], clamp=True)
         q[LEG_SLOTS["left"]] = ql
         q[LEG_SLOTS["right"]] = qr
         return q
+
+    def _plain_ik_t(self, r, cx, cy, measured):
+        """plain_ik on floats: (q_left 6-tuple, q_right 6-tuple)."""
+        kin = self.kin
+        torso = kin.torso_for_com_t((cx, cy, r.com[2]), r.R_torso)
+        if measured is None or abs(r.support) < 0.5:
+            return kin.ik_t(sole_in_torso_t(r.l_sole, torso, r.R_torso),
+                            sole_in_torso_t(r.r_sole, torso, r.R_torso), clamp=True)[:2]
+        qm, roll, pitch = measured
+        sup, swg = ("left", "right") if r.support > 0 else ("right", "left")
+        soles = {"left": r.l_sole, "right": r.r_sole}
+        s_sup, s_swg = soles[sup], soles[swg]
+        pose = {sup: sole_in_torso_t(s_sup, torso, r.R_torso)}
+        Rt = rpy_t(roll, pitch, r.yaw)
+        if self._swing_measured:
+            p_sup, _ = kin.fk_t(sup, *[qm[i] for i in _LEG[sup]])
+        else:                      # the desired support sole, seen from the tilted torso
+            p_sup = mat_t_vec(Rt, (s_sup[0] - torso[0], s_sup[1] - torso[1], s_sup[2] - torso[2]))
+        d = mat_t_vec(Rt, (s_swg[0] - s_sup[0], s_swg[1] - s_sup[1], s_swg[2] - s_sup[2]))
+        pose[swg] = ((p_sup[0] + d[0], p_sup[1] + d[1], p_sup[2] + d[2]), mat_t_rot_z(Rt, s_swg[3]))
+        return kin.ik_t(pose["left"], pose["right"], clamp=True)[:2]
 
     # ------------------------------------------------------------------ the 0.5 ms step
     def update(self, frame: SensorFrame) -> JointCommand:
         ref = self.ref
         if ref is None:
             return JointCommand(self._hold.copy())
-        c = self.cfg
-        self._gyro += self._alpha * (np.asarray(frame.gyro, float) - self._gyro)
-        if c["error_estimate"] == "kinematic":
-            com_ref = ref.com[:2] + ref.com_vel[:2] * (frame.t_s - ref.t_s)
-            dx = self.kinematic_error(frame, ref, com_ref)
+        r = self._r
+        a = self._alpha
+        g = self._gyro
+        gx, gy, gz = map(float, frame.gyro)
+        self._gyro = g = (g[0] + a * (gx - g[0]), g[1] + a * (gy - g[1]), g[2] + a * (gz - g[2]))
+        roll, pitch = quat_to_rp(frame.torso_quat)
+        q_meas = None
+        if self._kinematic:
+            q_meas = _floats(frame.joint_pos)
+            dt_ref = frame.t_s - r.t_s
+            dx = self._kinematic_error_t(r, q_meas, roll, pitch,
+                                         r.com[0] + r.com_vel[0] * dt_ref, r.com[1] + r.com_vel[1] * dt_ref)
             if self._dx_prev is None:
                 self._dx_prev = dx
-            self._dv_f += self._alpha * ((dx - self._dx_prev) / self.dt - self._dv_f)
+            p, f = self._dx_prev, self._dv_f
+            self._dv_f = dv = (f[0] + a * ((dx[0] - p[0]) / self.dt - f[0]),
+                               f[1] + a * ((dx[1] - p[1]) / self.dt - f[1]))
             self._dx_prev = dx
-            dv = self._dv_f.copy()
-        else:
-            dx, dv = self.inclination_error(frame.torso_quat, self._gyro, ref.torso_pitch)
+        else:                          # inclination error (eq. 1 geometry, Δx ≈ z_0 Δθ)
+            z0 = self.z0
+            dx = (z0 * (pitch - r.torso_pitch), -z0 * roll)
+            dv = (z0 * g[1], -z0 * g[0])
         # error against the desired model as corrected by the virtual torque (§III-B)
-        dx = dx - self.dc
-        dv = dv - self.dcv
-        tau_stab = self.stabilizing_torque(dx, dv)
-        tau_gr, tau_virt, p_sat = self.model_zmp(tau_stab, ref)
+        dc, dcv = self._dc, self._dcv
+        dx = (dx[0] - dc[0], dx[1] - dc[1])
+        dv = (dv[0] - dcv[0], dv[1] - dcv[1])
+        kx, kv = self._kx_t, self._kv_t
+        tau_stab = (-kx[0] * dx[0] - kv[0] * dv[0], -kx[1] * dx[1] - kv[1] * dv[1])   # eq. (1)
+        tau_gr, tau_virt, p_sat = self._model_zmp_t(tau_stab, r)
         # desired-model correction: δc̈ = g_v τ_virt/(m z0) − 2 w δċ − w² δc   (w = return rate)
-        virt_acc = float(c["virtual_torque_gain"]) * tau_virt / (self.m * self.z0)
-        w = 2 * math.pi * float(c["virtual_return_hz"])
-        acc = virt_acc - 2 * w * self.dcv - w * w * self.dc
-        self.dcv = self.dcv + acc * self.dt
-        self.dc = np.clip(self.dc + self.dcv * self.dt, -c["virtual_offset_limit_m"], c["virtual_offset_limit_m"])
-        every = max(1, int(c["ik_every_n"]))
-        if self._n % every == 0:
-            com_xy = ref.com[:2] + ref.com_vel[:2] * (frame.t_s - ref.t_s) + self.dc
+        mz = self.m * self.z0
+        virt_acc = (self._gv * tau_virt[0] / mz, self._gv * tau_virt[1] / mz)
+        w = self._w_ret
+        w2, ww = 2 * w, w * w
+        dt, lim = self.dt, self._dc_lim
+        dcv = tuple(dcv[i] + (virt_acc[i] - w2 * dcv[i] - ww * dc[i]) * dt for i in (0, 1))
+        dc = tuple(min(max(dc[i] + dcv[i] * dt, -lim), lim) for i in (0, 1))
+        self._dc, self._dcv = dc, dcv
+        self.dc, self.dcv = np.array(dc), np.array(dcv)
+        if self._n % self._every == 0:
+            dt_ref = frame.t_s - r.t_s
+            cx = r.com[0] + r.com_vel[0] * dt_ref + dc[0]
+            cy = r.com[1] + r.com_vel[1] * dt_ref + dc[1]
             meas = None
-            if c["swing_tilt_compensation"]:
-                roll, pitch = quat_to_rp(frame.torso_quat)
-                meas = (frame.joint_pos, roll, pitch)
-            self._ik = self.plain_ik(ref, com_xy, out=self._hold.copy(), measured=meas)
+            if self._tilt_comp:
+                meas = (q_meas if q_meas is not None else _floats(frame.joint_pos), roll, pitch)
+            ql, qr = self._plain_ik_t(r, cx, cy, meas)
+            q = list(self._hold_list)
+            for i, v in zip(_LEG["left"], ql):
+                q[i] = v
+            for i, v in zip(_LEG["right"], qr):
+                q[i] = v
+            self._ik = q
         self._n += 1
-        q = self._q
-        q[:] = self._ik
+        q = list(self._ik)
         # ankle torque offsets (τ_GR) on the support foot / feet
         K = self.K_ankle
-        lim = float(c["ankle_offset_limit_rad"])
-        if abs(ref.support) > 0.5:
-            feet = ("L",) if ref.support > 0 else ("R",)
-            share = float(c["torque_ratio_single"])
-        else:
-            feet = ("L", "R")
-            share = 0.5 * float(c["torque_ratio_double"])
+        lim = self._ankle_lim
+        share = self._share_double if r.double else self._share_single
         # τ_GR[0] pushes the ZMP forward (-τ/mg > 0 when τ < 0): toe down = +AnklePitch
         d_pitch = min(max(-share * tau_gr[0] / K, -lim), lim)
         d_roll = min(max(share * tau_gr[1] / K, -lim), lim)
-        hr = float(c["support_hip_roll_rad"])
-        for s in feet:
+        hr = self._hip_roll
+        for s in r.ankle_feet:
             q[_I[s + "AnklePitch"]] += d_pitch
             q[_I[s + "AnkleRoll"]] += d_roll
-            if len(feet) == 1 and hr:
+            if not r.double and hr:
                 q[_I[s + "HipRoll"]] += hr if s == "L" else -hr
-        if len(feet) == 1:
+        if not r.double:
             # the gait's own support-ankle feedback (Walk2014's gyro feedback, Plan.ankle_offset)
-            off = ref.ankle_offset
-            q[_I[feet[0] + "AnklePitch"]] += off[0]
-            q[_I[feet[0] + "AnkleRoll"]] += off[1]
+            s = r.ankle_feet[0]
+            q[_I[s + "AnklePitch"]] += r.ankle_offset[0]
+            q[_I[s + "AnkleRoll"]] += r.ankle_offset[1]
+        self._q = out = np.array(q)
         st = self.status
-        st["tau_stab"], st["tau_gr"], st["tau_virt"] = tau_stab, tau_gr, tau_virt
-        st["virt_acc"], st["dx"], st["zmp_cmd"] = virt_acc, dx, p_sat
+        st["tau_stab"], st["tau_gr"], st["tau_virt"] = np.array(tau_stab), np.array(tau_gr), np.array(tau_virt)
+        st["virt_acc"], st["dx"], st["zmp_cmd"] = np.array(virt_acc), np.array(dx), np.array(p_sat)
         st["dc"], st["dcv"] = self.dc.copy(), self.dcv.copy()
-        return JointCommand(q.copy())
+        return JointCommand(out.copy())
+
+
+class _ScalarReference:
+    """A :class:`Reference` as plain floats, with what the 0.5 ms step derives from it alone
+    (torso yaw and rotation, support feet, the support polygon); built once per reference."""
+
+    def __init__(self, ref: Reference, stab: Stabilizer):
+        self.ref = ref
+        self.t_s = float(ref.t_s)
+        self.com = tuple(map(float, ref.com[:3]))
+        self.com_vel = tuple(map(float, ref.com_vel[:3]))
+        self.zmp = tuple(map(float, ref.zmp[:2]))
+        self.l_sole = tuple(map(float, ref.l_sole[:4]))
+        self.r_sole = tuple(map(float, ref.r_sole[:4]))
+        self.support = float(ref.support)
+        self.torso_pitch = float(ref.torso_pitch)
+        self.ankle_offset = tuple(map(float, ref.ankle_offset[:2]))
+        self.yaw = math.atan2(math.sin(self.l_sole[3]) + math.sin(self.r_sole[3]),
+                              math.cos(self.l_sole[3]) + math.cos(self.r_sole[3]))
+        self.R_torso = rpy_t(0.0, self.torso_pitch, self.yaw)
+        # feet for the kinematic error and the polygon (> 0.5 left, < -0.5 right, else both)
+        if self.support > 0.5:
+            self.feet = (("left", self.l_sole),)
+            poly = ((1, self.l_sole),)
+        elif self.support < -0.5:
+            self.feet = (("right", self.r_sole),)
+            poly = ((-1, self.r_sole),)
+        else:
+            self.feet = (("left", self.l_sole), ("right", self.r_sole))
+            poly = ((1, self.l_sole), (-1, self.r_sole))
+        # ankle offsets: single support when |support| > 0.5
+        self.double = not abs(self.support) > 0.5
+        self.ankle_feet = ("L", "R") if self.double else (("L",) if self.support > 0 else ("R",))
+        self._stab = stab
+        self._single = poly[0] if len(poly) == 1 else None
+        if self._single is None:
+            # double support: the box spanned by the two foot rectangles (yaws ~ equal when walking)
+            yaw = 0.5 * (self.l_sole[3] + self.r_sole[3])
+            c, s = self._cs = math.cos(yaw), math.sin(yaw)
+            lo, hi = [math.inf, math.inf], [-math.inf, -math.inf]
+            for side, f in poly:
+                x0, x1, y0, y1 = stab.poly[side]
+                fc, fs = math.cos(f[3]), math.sin(f[3])
+                for cx in (x0, x1):
+                    for cy in (y0, y1):
+                        wx, wy = f[0] + fc * cx - fs * cy, f[1] + fs * cx + fc * cy
+                        u = (c * wx + s * wy, -s * wx + c * wy)
+                        lo = [min(lo[0], u[0]), min(lo[1], u[1])]
+                        hi = [max(hi[0], u[0]), max(hi[1], u[1])]
+            self._lo, self._hi = lo, hi
+
+    def clamp(self, px: float, py: float) -> tuple:
+        """Saturate a world ZMP to the support polygon (foot rectangle or the two feet's box)."""
+        if self._single is not None:
+            return self._stab._clamp_foot((px, py), *self._single)
+        c, s = self._cs
+        lo, hi = self._lo, self._hi
+        u = min(max(c * px + s * py, lo[0]), hi[0])
+        v = min(max(-s * px + c * py, lo[1]), hi[1])
+        return c * u - s * v, s * u + c * v
