@@ -32,6 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from . import contract
 from .bridge_core import BridgeCore, load_controller
+from .cdr_template import CdrTemplate
 from .config_util import load_yaml, package_config
 from .ros_util import contract_publisher, contract_subscription, declare_parameters_from, run_node
 
@@ -143,83 +144,97 @@ class BridgeNode(Node):
 
     # -------------------------------------------------------------- messages
     def _make_messages(self) -> None:
+        """The messages of the per-step streams, each serialized once (cdr_template): the loop
+        writes the numbers into the bytes and publishes those (byte for byte what
+        publish(msg) would send, at a tenth of the cost)."""
         fsr_xy = self.sim.params["fsr"]      # cell positions in the sole frame (NAO_FACTS §4)
         self._cell_xy = {"left": np.array([fsr_xy[c][:2] for c in contract.FSR_CELLS_LEFT]),
                          "right": np.array([fsr_xy[c][:2] for c in contract.FSR_CELLS_RIGHT])}
-        self.m_js = JointState()
-        self.m_js.name = list(contract.JOINT_NAMES)
-        self.m_targets = JointState()
-        self.m_targets.name = list(contract.JOINT_NAMES)
-        self.m_imu = Imu()
-        self.m_imu.header.frame_id = "imu_torso"
-        self.m_fsr = {side: WrenchStamped() for side in ("left", "right")}
-        self.m_fsr["left"].header.frame_id = "l_sole"
-        self.m_fsr["right"].header.frame_id = "r_sole"
-        self.m_cells = JointState()          # named, stamped values: the 8 cells [N] in effort
-        self.m_cells.name = list(contract.FSR_CELLS)
-        self.m_clock = Clock()
-        self.m_odom = Odometry()
-        self.m_odom.header.frame_id = "world"
-        self.m_odom.child_frame_id = "torso"
-        self.m_com = PointStamped()
-        self.m_com.header.frame_id = "world"
+        n, stamp = len(contract.JOINT_NAMES), {"header.stamp": 0}
+        js = JointState(name=list(contract.JOINT_NAMES), position=[0.0] * n, velocity=[0.0] * n,
+                        effort=[0.0] * n)
+        self.t_js = CdrTemplate(js, dict(stamp, position=n, velocity=n, effort=n))
+        targets = JointState(name=list(contract.JOINT_NAMES), position=[0.0] * n)
+        self.t_targets = CdrTemplate(targets, dict(stamp, position=n))
+        imu = Imu()
+        imu.header.frame_id = "imu_torso"
+        self._imu_fields = ("orientation.w", "orientation.x", "orientation.y", "orientation.z",
+                            "angular_velocity.x", "angular_velocity.y", "angular_velocity.z",
+                            "linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
+        self.t_imu = CdrTemplate(imu, dict(stamp, **{f: 1 for f in self._imu_fields}))
+        self._fsr_fields = ("wrench.force.z", "wrench.torque.x", "wrench.torque.y")
+        self.t_fsr = {}
+        for side, frame in (("left", "l_sole"), ("right", "r_sole")):
+            w = WrenchStamped()
+            w.header.frame_id = frame
+            self.t_fsr[side] = CdrTemplate(w, dict(stamp, **{f: 1 for f in self._fsr_fields}))
+        # named, stamped values: the 8 cells [N] in effort
+        cells = JointState(name=list(contract.FSR_CELLS), effort=[0.0] * len(contract.FSR_CELLS))
+        self.t_cells = CdrTemplate(cells, dict(stamp, effort=len(contract.FSR_CELLS)))
+        self.t_clock = CdrTemplate(Clock(), {"clock": 0})
+        odom = Odometry()
+        odom.header.frame_id = "world"
+        odom.child_frame_id = "torso"
+        self._odom_fields = tuple(f"pose.pose.position.{a}" for a in "xyz") + tuple(
+            f"pose.pose.orientation.{a}" for a in "wxyz") + tuple(
+            f"twist.twist.linear.{a}" for a in "xyz") + tuple(f"twist.twist.angular.{a}" for a in "xyz")
+        self.t_odom = CdrTemplate(odom, dict(stamp, **{f: 1 for f in self._odom_fields}))
+        com = PointStamped()
+        com.header.frame_id = "world"
+        self._com_fields = ("point.x", "point.y", "point.z")
+        self.t_com = CdrTemplate(com, dict(stamp, **{f: 1 for f in self._com_fields}))
+        self._sensor_bytes = ()
 
-    def _fill_sensors(self, stamp: TimeMsg) -> None:
+    def _fill_sensors(self, stamp) -> None:
+        """Write the current sensor frame into the templates; ``stamp`` = (sec, nanosec)."""
         f = self.core.frame
-        js = self.m_js
-        js.header.stamp = stamp
-        js.position = f.joint_pos.tolist()
-        js.velocity = f.joint_vel.tolist()
-        js.effort = f.joint_effort.tolist()
-        imu = self.m_imu
-        imu.header.stamp = stamp
-        q = f.torso_quat
-        imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = (float(v) for v in q)
-        imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = (float(v) for v in f.gyro)
-        imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = (
-            float(v) for v in f.accel)
+        js = self.t_js
+        js.set_stamp(*stamp)
+        js.set("position", f.joint_pos)
+        js.set("velocity", f.joint_vel)
+        js.set("effort", f.joint_effort)
+        imu = self.t_imu
+        imu.set_stamp(*stamp)
+        imu.set_floats(self._imu_fields, [*f.torso_quat, *f.gyro, *f.accel])
         cells = f.fsr
-        for side, msg in self.m_fsr.items():
+        fsr_bytes = {}
+        for side, msg in self.t_fsr.items():
             # what the FSRs report: the sum of the 4 cells and their centre of pressure
             c = cells[:4] if side == "left" else cells[4:]
             fz = float(c.sum())
             cx, cy = (c @ self._cell_xy[side] / fz) if fz > 0.0 else (0.0, 0.0)
-            msg.header.stamp = stamp
-            msg.wrench.force.z = float(fz)
+            msg.set_stamp(*stamp)
             # moment about the sole origin of a vertical force at the CoP: r x F
-            msg.wrench.torque.x = float(cy * fz)
-            msg.wrench.torque.y = float(-cx * fz)
-        self.m_cells.header.stamp = stamp
-        self.m_cells.effort = f.fsr.tolist()
+            msg.set_floats(self._fsr_fields, (fz, float(cy * fz), float(-cx * fz)))
+            fsr_bytes[side] = msg.bytes()
+        self.t_cells.set_stamp(*stamp)
+        self.t_cells.set("effort", f.fsr)
+        self._sensor_bytes = (("/joint_states", js.bytes()), ("/sensors/imu", imu.bytes()),
+                              ("/sensors/fsr/left", fsr_bytes["left"]),
+                              ("/sensors/fsr/right", fsr_bytes["right"]),
+                              ("/sensors/fsr/cells", self.t_cells.bytes()))
 
     def _publish_sensors(self, tag: str) -> None:
-        for base, msg in (("/joint_states", self.m_js), ("/sensors/imu", self.m_imu),
-                          ("/sensors/fsr/left", self.m_fsr["left"]),
-                          ("/sensors/fsr/right", self.m_fsr["right"]),
-                          ("/sensors/fsr/cells", self.m_cells)):
-            self.pub[base + tag].publish(msg)
+        for base, data in self._sensor_bytes:
+            self.pub[base + tag].publish(data)
             self.published[base + tag] += 1
 
     def _publish(self, name: str, msg) -> None:
         self.pub[name].publish(msg)
         self.published[name] += 1
 
-    def _publish_ground_truth(self, stamp: TimeMsg) -> None:
+    def _publish_ground_truth(self, stamp) -> None:
         pos, quat = self.sim.torso_pose()
         v_world, w_body = self.sim.torso_twist()
-        o = self.m_odom
-        o.header.stamp = stamp
-        o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in pos)
-        (o.pose.pose.orientation.w, o.pose.pose.orientation.x, o.pose.pose.orientation.y,
-         o.pose.pose.orientation.z) = (float(v) for v in quat)
         # twist: linear in the world frame (evaluation convenience), angular in the torso frame
-        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = (float(v) for v in v_world)
-        o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = (float(v) for v in w_body)
-        self._publish("/ground_truth/odom", o)
-        c = self.sim.com()
-        self.m_com.header.stamp = stamp
-        self.m_com.point.x, self.m_com.point.y, self.m_com.point.z = (float(v) for v in c)
-        self._publish("/ground_truth/com", self.m_com)
+        o = self.t_odom
+        o.set_stamp(*stamp)
+        o.set_floats(self._odom_fields, [*pos, *quat, *v_world, *w_body])
+        self._publish("/ground_truth/odom", o.bytes())
+        c = self.t_com
+        c.set_stamp(*stamp)
+        c.set_floats(self._com_fields, self.sim.com())
+        self._publish("/ground_truth/com", c.bytes())
 
     def _publish_events(self) -> None:
         for ev in self.core.take_events():
@@ -327,9 +342,9 @@ class BridgeNode(Node):
         """/clock, then the streams in ``due`` at the current step; in lockstep, at a 5 ms
         boundary, wait for the tier's answer before the next physics step."""
         ns = self.core.step_index * self._dt_ns
-        stamp = _time_msg(ns)
-        self.m_clock.clock = stamp
-        self._publish("/clock", self.m_clock)
+        stamp = divmod(ns, 1_000_000_000)          # (sec, nanosec) of builtin_interfaces/Time
+        self.t_clock.set_stamp(*stamp, path="clock")
+        self._publish("/clock", self.t_clock.bytes())
         if not due:
             return
         self._publish_sample(due, ns, stamp)
@@ -348,9 +363,9 @@ class BridgeNode(Node):
         if "" in due:
             if publish_fast:
                 self._publish_sensors("")
-                self.m_targets.header.stamp = stamp
-                self.m_targets.position = self.core.last_command.positions.tolist()
-                self._publish("/controller/joint_targets", self.m_targets)
+                self.t_targets.set_stamp(*stamp)
+                self.t_targets.set("position", self.core.last_command.positions)
+                self._publish("/controller/joint_targets", self.t_targets.bytes())
         if "_20ms" in due:
             self._publish_sensors("_20ms")
         if "_5ms" in due:
