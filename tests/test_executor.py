@@ -32,3 +32,24 @@ def test_bad_specs_are_clear_errors(spec):
         return
     with pytest.raises(ValueError, match="executor"):
         make_executor(spec)
+
+
+def _signature(result):
+    """Everything a batch run computes (its wall time aside), as exact bytes."""
+    gt = result.gt
+    arrays = [gt.t, gt.com, gt.torso_pos, gt.torso_rpy] + [gt.extra[k] for k in sorted(gt.extra)]
+    return [a.tobytes() for a in arrays], repr(sorted(result.figures.items()))
+
+
+def test_batch_runs_are_identical_on_serial_local_pool_and_a_local_ray_instance():
+    """The scenario runner's batch task (scenarios.batch_task) on every backend: same bytes."""
+    from nao_gait_nodes import scenarios
+    cfg = scenarios.runner_config()
+    specs = [scenarios.make_spec("zmp_preview", "forward", cfg, duration_s=0.3),
+             scenarios.make_spec("walk2014", "sideward", cfg, duration_s=0.3)]
+    tasks = [(s, cfg) for s in specs]
+    expected = [_signature(r) for r in make_executor("serial").map(scenarios.batch_task, tasks)]
+    for spec in ("local:2", "ray"):
+        with make_executor(spec) as ex:
+            got = [_signature(r) for r in ex.map(scenarios.batch_task, tasks)]
+        assert got == expected, spec

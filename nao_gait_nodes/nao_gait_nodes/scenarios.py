@@ -348,6 +348,24 @@ class Progress:
         self.label, self.sim_total, self._last, self._quarter = "", 1.0, 0.0, -1
         self._wall0 = time.monotonic()
 
+    def batch(self, labels: List[str], sim_s: float) -> None:
+        """Runs handed to an executor at once (``sim_s`` seconds of sim in all): progress is then
+        counted per finished run."""
+        self._batch0, self._batch_wall0, self._batch_sim = self.done, time.monotonic(), sim_s
+        if self.enabled:
+            self.stream.write(f"[runs {self.done + 1}-{self.done + len(labels)}/{self.total}] "
+                              f"{len(labels)} runs, {sim_s:.1f} s sim in all, on the executor: "
+                              f"{', '.join(labels)}\n")
+            self.stream.flush()
+
+    def batch_done(self, finished: int, total: int) -> None:
+        self.done = self._batch0 + finished
+        if self.enabled:
+            self.stream.write(f"[run {self.done}/{self.total}] {finished}/{total} runs of this batch "
+                              f"({self._batch_sim:.1f} s sim in all) done, "
+                              f"{time.monotonic() - self._batch_wall0:.1f} s wall\n")
+            self.stream.flush()
+
     def start(self, label: str, sim_total_s: float) -> None:
         self.label, self.sim_total, self._quarter = label, max(sim_total_s, 1e-9), -1
         self._wall0 = time.monotonic()
@@ -423,6 +441,24 @@ def run_batch(spec: RunSpec, cfg: dict, progress: Optional[Progress] = None) -> 
     gt = ground_truth_from_log(log, float(cfg["ground_truth_period_s"]), physics_dt_s())
     return RunResult(spec, "batch", gt, figures(gt, spec.scenario, spec.step_duration_s, cfg["gait_cycle"],
                                                  cfg["rejection_pre_s"]), log.wall_s)
+
+
+def batch_task(task) -> RunResult:
+    """One batch run as an executor task: ``(spec, cfg)`` -> RunResult (a top-level function,
+    so a process pool or Ray can pickle it; no progress bar inside workers)."""
+    spec, cfg = task
+    return run_batch(spec, cfg)
+
+
+def run_batches(specs: List[RunSpec], cfg: dict, executor, progress: Optional[Progress] = None,
+                labels: Optional[List[str]] = None) -> List[RunResult]:
+    """Every spec through ``executor.map`` (nao_gait_nodes.executor), results in spec order.
+    Each run is a pure function of its spec, so any executor gives the same results."""
+    if progress is not None:
+        progress.batch(labels or [f"{s.gait} {s.name}" for s in specs],
+                       sum(float(s.scenario["duration_s"]) for s in specs))
+    return executor.map(batch_task, [(s, cfg) for s in specs],
+                        progress=None if progress is None else progress.batch_done)
 
 
 # ------------------------------------------------------------------ graph mode
@@ -740,50 +776,65 @@ def results_markdown(results: List[RunResult], cfg: dict, command_line: str, swe
 
 
 # ------------------------------------------------------------------ sweeps
-def run_sweep(gaits: List[str], cfg: dict, progress_enabled: bool, out: Path) -> dict:
+def run_sweep(gaits: List[str], cfg: dict, progress_enabled: bool, out: Path, executor=None) -> dict:
     """Highest forward / sideward command walked for the sweep duration without a fall, and the
-    survived lateral impulse (metrics.survived_impulse) while walking forward. Stops each
-    ladder at its first fall."""
+    survived lateral impulse (metrics.survived_impulse) while walking forward. Each ladder counts
+    up to its first fall.
+
+    All rungs of all ladders go to ``executor`` (nao_gait_nodes.executor; default: serial) at
+    once; the first-fall rule is applied to the results afterwards, so the figures and rows are
+    the same as running each ladder in order and stopping at its first fall (the rungs above a
+    fall are computed and discarded: the price of running them side by side)."""
+    from nao_gait_nodes.executor import SerialExecutor
+    from nao_sim_bridge.sim import NaoSim
+    executor = executor or SerialExecutor()
     sw = cfg["sweep"]
     dur = float(sw["duration_s"])
-    plans = []
-    for g in gaits:
-        plans.append((g, "forward", [float(v) for v in sw["forward_mps"]]))
-        plans.append((g, "sideward", [float(v) for v in sw["sideward_mps"]]))
-    total = sum(len(v) for _, _, v in plans) + len(gaits) * len(sw["impulse_Ns"])
-    prog = Progress(total, progress_enabled)
-    rows, best = [], {}
-    for g, scen, speeds in plans:
-        best[(g, scen)] = None
-        for v in speeds:
-            spec = make_spec(g, scen, cfg, duration_s=dur, speed=v)
-            prog.start(f"{g} {scen} {v:.3f}", dur)
-            r = run_batch(spec, cfg, prog)
-            prog.finish("fell" if r.figures["fell"] else "")
-            rows.append(dict(r.row(), sweep=f"{scen}_command"))
-            if r.figures["fell"]:
-                prog.done += len(speeds) - speeds.index(v) - 1
-                break
-            best[(g, scen)] = (v, r.figures["speed_mps"])
-    from nao_sim_bridge.sim import NaoSim
     mass = NaoSim().total_mass()
     direction = np.asarray(sw["impulse_direction"], float)
     direction = direction / np.linalg.norm(direction)
-    impulses = {}
+    t_push = float(sw["impulse_push_t_s"])
+    impulses_Ns = [float(j) for j in sw["impulse_Ns"]]
+
+    def push_spec(g, J):
+        push = {"t_s": t_push, "body": "torso", "force_N": list(direction * J / metrics.PUSH_DURATION_S),
+                "duration_s": metrics.PUSH_DURATION_S}
+        d = t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05
+        return make_spec(g, "forward", cfg, duration_s=d, push=push)
+
+    plans, specs, labels = [], [], []
     for g in gaits:
-        def run_push(J, g=g):
-            push = {"t_s": float(sw["impulse_push_t_s"]), "body": "torso",
-                    "force_N": list(direction * J / metrics.PUSH_DURATION_S), "duration_s": metrics.PUSH_DURATION_S}
-            d = float(sw["impulse_push_t_s"]) + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05
-            spec = make_spec(g, "forward", cfg, duration_s=d, push=push)
-            prog.start(f"{g} push {J:.2f} N s", d)
-            r = run_batch(spec, cfg, prog)
-            prog.finish("fell" if r.figures["fell"] else "")
-            rows.append(dict(r.row(), sweep="impulse"))
-            return _Fallen(r.figures["fall_time_s"], spec.scenario)
-        res = metrics.survived_impulse(run_push, sw["impulse_Ns"], mass)
-        prog.done = prog.done + len(sw["impulse_Ns"]) - len(res["tried"])
-        impulses[g] = res
+        for scen, key in (("forward", "forward_mps"), ("sideward", "sideward_mps")):
+            speeds = [float(v) for v in sw[key]]
+            plans.append((g, scen, speeds))
+            for v in speeds:
+                specs.append(make_spec(g, scen, cfg, duration_s=dur, speed=v))
+                labels.append(f"{g} {scen} {v:.3f}")
+        for J in impulses_Ns:
+            specs.append(push_spec(g, J))
+            labels.append(f"{g} push {J:.2f} N s")
+    prog = Progress(len(specs), progress_enabled)
+    results = iter(run_batches(specs, cfg, executor, prog, labels))
+    rows, impulse_rows, best, impulses = [], [], {}, {}     # rows: ladders first, then the pushes
+    for g in gaits:
+        for g_, scen, speeds in plans:
+            if g_ != g:
+                continue
+            best[(g, scen)] = None
+            ladder = [next(results) for _ in speeds]
+            for v, r in zip(speeds, ladder):
+                rows.append(dict(r.row(), sweep=f"{scen}_command"))
+                if r.figures["fell"]:
+                    break
+                best[(g, scen)] = (v, r.figures["speed_mps"])
+        pushed = {J: next(results) for J in impulses_Ns}
+
+        def run_push(J, pushed=pushed):
+            r = pushed[float(J)]
+            impulse_rows.append(dict(r.row(), sweep="impulse"))
+            return _Fallen(r.figures["fall_time_s"], r.spec.scenario)
+        impulses[g] = metrics.survived_impulse(run_push, impulses_Ns, mass)
+    rows += impulse_rows
     with open(out / "sweep.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=("sweep",) + CSV_FIELDS)
         w.writeheader()
@@ -831,7 +882,7 @@ def parse_args(argv=None):
                     "each gait and write results.md (our figures beside the thesis's), results.csv and "
                     "PNG plots. Settings: nao_gait_nodes/config/scenarios.yaml.")
     ap.add_argument("--mode", choices=MODES, default="batch",
-                    help="batch: run_scenario in this process (default); graph: bridge, state manager and "
+                    help="batch: run_scenario on the --executor (default); graph: bridge, state manager and "
                          "gait node with `ros2 run` in lockstep on a private ROS_DOMAIN_ID (about 4x slower "
                          "than real time)")
     ap.add_argument("--gaits", default=None, help=f"comma-separated gaits (default: all: {','.join(GAITS)})")
@@ -848,6 +899,10 @@ def parse_args(argv=None):
     ap.add_argument("--sweep", action="store_true",
                     help="also run the sweeps (batch): highest forward/sideward command walked without a "
                          "fall, survived lateral impulse; writes sweep.csv and a section in results.md")
+    ap.add_argument("--executor", default="local",
+                    help="where batch runs and sweeps run (nao_gait_nodes.executor): serial, local "
+                         "(a process pool on all cores, default), local:N (N workers), ray (a local Ray "
+                         "instance) or ray:ADDRESS (a Ray cluster, e.g. ray:auto); results are identical")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     ap.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     return ap.parse_args(argv)
@@ -880,13 +935,19 @@ def main(argv=None) -> int:
     old = signal.signal(signal.SIGTERM, on_term)
     prog = Progress(len(specs), not a.quiet)
     results: List[RunResult] = []
+    from nao_gait_nodes.executor import make_executor
+    executor = None
     try:
-        for spec in specs:
+        try:
+            executor = make_executor(a.executor)
+        except ValueError as e:
+            print(f"scenarios: error: {e}", file=sys.stderr)
+            return 2
+        if a.mode == "batch":
+            results = run_batches(specs, cfg, executor, prog)
+        for spec in specs if a.mode == "graph" else ():
             prog.start(f"{spec.gait} {spec.name}", float(spec.scenario["duration_s"]))
-            if a.mode == "batch":
-                r = run_batch(spec, cfg, prog)
-            else:
-                r = run_graph(spec, cfg, out / "graph_logs" / f"{spec.gait}_{spec.name}", domain, prog)
+            r = run_graph(spec, cfg, out / "graph_logs" / f"{spec.gait}_{spec.name}", domain, prog)
             prog.finish(f"{r.wall_s:.1f} s wall" + (f", fell at {r.figures['fall_time_s']:.2f} s"
                                                     if r.figures["fell"] else ""))
             results.append(r)
@@ -899,7 +960,7 @@ def main(argv=None) -> int:
                 print(f"wrote {path}", file=sys.stderr)
         print(f"wrote {out / 'results.md'} and {out / 'results.csv'}", file=sys.stderr)
         if a.sweep:
-            sweep = run_sweep(gaits, cfg, not a.quiet, out)
+            sweep = run_sweep(gaits, cfg, not a.quiet, out, executor)
             (out / "results.md").write_text(results_markdown(results, cfg, cmdline.strip(), sweep))
             (out / "sweep.md").write_text(f"# Sweeps\n\nReproduce: `{cmdline.strip()}` (code: {code_state()})\n\n"
                                           + sweep_markdown(sweep) + "\n")
@@ -911,6 +972,8 @@ def main(argv=None) -> int:
         print(f"scenarios: error: {e}", file=sys.stderr)
         return 1
     finally:
+        if executor is not None:
+            executor.close()
         signal.signal(signal.SIGTERM, old)
     return 0
 
