@@ -474,11 +474,14 @@ class BridgeNode(Node):
                     next_diag = now + diag_period
                 if end_steps is not None and k >= end_steps:
                     self.publish_diagnostics()
-                    wall = time.monotonic() - self._wall0
+                    now = time.monotonic()
+                    wall = now - self._wall0
+                    loop_rtf = (k - step0) * self.sim.dt / max(now - wall0, 1e-9)
                     self.get_logger().info(
                         f"duration_s reached at t={self.core.t_s:.3f} s; stopping "
                         f"(wall {wall:.2f} s since start, sim/wall {self.core.t_s / wall:.2f}, "
-                        f"deadline misses {self.deadline_misses}, lockstep timeouts {self.lockstep_timeouts})")
+                        f"deadline misses {self.deadline_misses}, lockstep timeouts {self.lockstep_timeouts}, "
+                        f"loop sim/wall {loop_rtf:.3f} from the first sample on)")
                     return 0
         return 0
 
@@ -492,7 +495,8 @@ def _run(node: BridgeNode) -> int:
 
 
 def main(args=None) -> int:
-    return run_node(BridgeNode, args, body=_run, label="nao_sim_bridge")
+    # no timers in the bridge: its loop calls spin_once, cheap with the EventsExecutor
+    return run_node(BridgeNode, args, body=_run, label="nao_sim_bridge", executor="events")
 
 
 if __name__ == "__main__":

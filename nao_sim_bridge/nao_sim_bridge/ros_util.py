@@ -95,15 +95,30 @@ def declare_parameters_from(node, defaults: dict) -> dict:
     return out
 
 
-def run_node(make_node, args=None, body=None, label: str | None = None) -> int:
+def make_executor(kind: str = "single"):
+    """An rclpy executor: ``single`` (SingleThreadedExecutor) or ``events`` (rclpy's
+    EventsExecutor: callbacks dispatched from middleware events, so ``spin_once`` does not
+    rebuild a wait set on every call, as the SingleThreadedExecutor does, about 1 ms here;
+    this rclpy build's EventsExecutor fires no timers, so only timer-free nodes use it)."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    raise ValueError(f"executor must be 'single' or 'events', got {kind!r}")
+
+
+def run_node(make_node, args=None, body=None, label: str | None = None, executor: str = "single") -> int:
     """rclpy init, the node, an executor, clean shutdown: the ``main()`` of every node.
 
     ``make_node()`` raising ValueError (a bad parameter) exits 2 with a one-line reason;
     ``body(node)`` (default: spin) returns the exit status; Ctrl-C exits 0.
+    ``executor``: see :func:`make_executor`.
     """
     import sys
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     rclpy.init(args=sys.argv if args is None else args)
     node = None
     try:
@@ -112,7 +127,7 @@ def run_node(make_node, args=None, body=None, label: str | None = None) -> int:
         except ValueError as e:
             print(f"{label or make_node.__name__}: bad configuration: {e}", file=sys.stderr)
             return 2
-        ex = SingleThreadedExecutor()
+        ex = make_executor(executor)
         ex.add_node(node)
         try:
             if body is None:
