@@ -366,7 +366,11 @@ class NaoSim:
         return fz, dx * R[0] + dy * R[3] + dz * R[6], dx * R[1] + dy * R[4] + dz * R[7]
 
     def _cells_of(self, side: str) -> np.ndarray:
-        """FSR cell forces of one foot (FL, FR, BL, BR) [N].
+        """FSR cell forces of one foot (FL, FR, BL, BR) [N] (see :meth:`_cell_forces`)."""
+        return np.array(self._cell_forces(side))
+
+    def _cell_forces(self, side: str) -> tuple:
+        """FSR cell forces of one foot (FL, FR, BL, BR) [N] as floats.
 
         Method: contact normal force F and CoP (x, y) in the sole frame (contact
         sensor, reduce=netforce) are split over the 4 cells with bilinear weights
@@ -380,7 +384,7 @@ class NaoSim:
         """
         F, x, y = self.contact_wrench(side)
         if F <= 0.0:
-            return np.zeros(4)
+            return (0.0, 0.0, 0.0, 0.0)
         # scalar arithmetic: this runs every physics step in the bridge
         (flx, fly), (frx, fry), (blx, bly), (brx, bry) = self._cells_t[side]
         u = v = 0.5
@@ -398,12 +402,12 @@ class NaoSim:
         u = min(max(u, 0.0), 1.0)
         v = min(max(v, 0.0), 1.0)
         fmax = self.fsr_max_N
-        return np.array([min(F * u * v, fmax), min(F * u * (1 - v), fmax),
-                         min(F * (1 - u) * v, fmax), min(F * (1 - u) * (1 - v), fmax)])
+        return (min(F * u * v, fmax), min(F * u * (1 - v), fmax),
+                min(F * (1 - u) * v, fmax), min(F * (1 - u) * (1 - v), fmax))
 
     def fsr(self) -> np.ndarray:
-        """The 8 FSR cells [N] in contract.FSR_CELLS order (see _cells_of for the method)."""
-        return np.concatenate((self._cells_of("left"), self._cells_of("right")))
+        """The 8 FSR cells [N] in contract.FSR_CELLS order (see _cell_forces for the method)."""
+        return np.array(self._cell_forces("left") + self._cell_forces("right"))
 
     def foot_wrench(self, side: str) -> Tuple[float, float, float]:
         """What the FSRs report for one foot: (Σ cells N, CoP x, CoP y) in the sole frame."""
