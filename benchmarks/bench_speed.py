@@ -1,0 +1,190 @@
+#!/usr/bin/env python3
+"""The speed figures of issue 11, each as a ratio against a baseline measured in the same run.
+
+    source ros_ws/env.sh && python benchmarks/bench_speed.py [--sim-seconds 4]
+        [--thesis-seconds 20] [--graph-seconds 4] [--realtime-seconds 60] [--skip ...]
+
+Baseline: raw ``mujoco.mj_step`` of nao_v6.xml at 0.5 ms (the physical limit of one core).
+
+* ``batch``: the batch runner (planner + state manager + stabilizer + NaoSim, one process,
+  ``nao_gait_nodes.batch.run_scenario``, zmp_preview forward 0.1 m/s) as sim s / wall s and as
+  a fraction of raw; the per-step cost of its parts beside it.
+* ``thesis``: elapse time of the thesis's forward runs (20 s per gait; Simscape 84.29 / 59.84 /
+  49.52 s) in batch mode, one after the other in this process, and the ratio to Simscape's.
+* ``executor``: the same three runs plus the ZMP sideward run through
+  ``make_executor('serial')`` and ``make_executor('local')`` (all cores): wall time ratio.
+* ``bridge``: the bridge node alone in lockstep, no listener, all 0.5 ms streams (as
+  bench_bridge.py), sim s / wall s of its loop as a fraction of raw.
+* ``graph``: ``ros_ws/run.sh`` (bridge + state manager + gait node + recorder, lockstep) for
+  --graph-seconds: the loop's real-time factor from the first sample (the bridge's log).
+* ``realtime``: ``ros_ws/run.sh --realtime --fast-streams`` at factor 1 for --realtime-seconds:
+  deadline misses (5 ms cycles ending more than 5 ms after their wall deadline) and falls.
+
+The recorder's figures come from benchmarks/bench_recorder.py. The machine is shared: the load
+average is printed before and after.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+THESIS_ELAPSE_S = {"zmp_preview": 84.29, "lipm3d": 59.84, "walk2014": 49.52}   # Simscape, forward 20 s
+
+
+def load() -> str:
+    a, b, c = os.getloadavg()
+    return f"load average {a:.2f} {b:.2f} {c:.2f} on {os.cpu_count()} cores"
+
+
+def rtf_raw(sim_s: float) -> float:
+    from bench_bridge import rtf_raw as raw
+    return raw(sim_s)
+
+
+def per_step_us(fn, n: int = 2000) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def bench_batch(sim_s: float, raw: float, rows: list) -> None:
+    from nao_gait_nodes.batch import run_scenario
+    from nao_sim_bridge.sim import NaoSim
+    log = run_scenario({"command": [0.1, 0.0, 0.0], "duration_s": sim_s})
+    rtf = log.sim_s / log.wall_s
+    rows.append(("batch runner (zmp_preview, 0.1 m/s)", rtf, rtf / raw, f"{log.wall_s / log.sim_s * 1e3 / 2:.0f} "
+                 f"us per 0.5 ms step; fell: {log.fallen}"))
+    sim = NaoSim()
+    q = sim.keyframe_positions("standing")
+    raw_us = 0.0005 / raw * 1e6
+    parts = [("NaoSim.step", per_step_us(sim.step)), ("NaoSim.sensor_frame", per_step_us(sim.sensor_frame)),
+             ("NaoSim.set_targets", per_step_us(lambda: sim.set_targets(q)))]
+    step_us = log.wall_s / log.sim_s * 1e3 / 2
+    for name, us in parts:
+        rows.append((f"  part: {name}", float("nan"), float("nan"), f"{us:.1f} us/step (raw mj_step {raw_us:.1f})"))
+    rows.append(("  part: the rest (stabilizer, tiers, logging)", float("nan"), float("nan"),
+                 f"{step_us - sum(us for _, us in parts):.1f} us/step"))
+
+
+def thesis_specs(sim_s: float):
+    from nao_gait_nodes import scenarios
+    cfg = scenarios.runner_config()
+    specs = [scenarios.make_spec(g, "forward", cfg, duration_s=sim_s) for g in THESIS_ELAPSE_S]
+    return cfg, specs
+
+
+def bench_thesis(sim_s: float, rows: list) -> None:
+    from nao_gait_nodes import scenarios
+    cfg, specs = thesis_specs(sim_s)
+    for spec in specs:
+        t0 = time.perf_counter()
+        r = scenarios.run_batch(spec, cfg)
+        wall = time.perf_counter() - t0              # the whole run, set-up included
+        simscape = THESIS_ELAPSE_S[spec.gait] * sim_s / 20.0
+        rows.append((f"thesis run: {spec.gait} forward {sim_s:g} s", r.figures["sim_s"] / wall, float("nan"),
+                     f"{wall:.1f} s wall (sim part {r.wall_s:.1f} s) vs Simscape {simscape:.2f} s: "
+                     f"{simscape / wall:.1f}x less"))
+
+
+def bench_executor(sim_s: float, rows: list) -> None:
+    from nao_gait_nodes import scenarios
+    from nao_gait_nodes.executor import make_executor
+    cfg, specs = thesis_specs(sim_s)
+    specs.append(scenarios.make_spec("zmp_preview", "sideward", cfg, duration_s=sim_s))
+    tasks = [(s, cfg) for s in specs]
+    walls, results = {}, {}
+    for spec in ("serial", "local"):
+        t0 = time.perf_counter()
+        with make_executor(spec) as ex:
+            results[spec] = ex.map(scenarios.batch_task, tasks)
+            workers = ex.workers
+        walls[spec] = (time.perf_counter() - t0, workers)
+    same = all(a.gt.com.tobytes() == b.gt.com.tobytes() for a, b in zip(results["serial"], results["local"]))
+    (ws, _), (wl, nl) = walls["serial"], walls["local"]
+    rows.append((f"executor: {len(tasks)} runs of {sim_s:g} s, local ({nl} workers) vs serial",
+                 float("nan"), ws / wl, f"serial {ws:.1f} s, local {wl:.1f} s wall (pool start-up included); "
+                 f"results identical: {same}"))
+
+
+def bench_bridge(sim_s: float, raw: float, rows: list) -> None:
+    from bench_bridge import run_node
+    r = run_node(sim_s, "lockstep", listen=False)
+    rows.append(("bridge node alone, lockstep, all 0.5 ms streams", r["rtf"], r["rtf"] / raw,
+                 f"cpu {r['cpu_s']:.1f} s for {sim_s:g} sim s (sim/wall since node start)"))
+
+
+def run_sh(args, tmp: Path) -> tuple:
+    """ros_ws/run.sh with ``args``; (bridge log text, run.sh output)."""
+    bag = tmp / f"bag_{len(list(tmp.iterdir()))}"
+    out = subprocess.run(["bash", str(ROOT / "ros_ws" / "run.sh"), *args, "--bag", str(bag)],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT).stdout
+    m = re.search(r"log dir (\S+)", out)
+    log = (Path(m.group(1)) / "nao_sim_bridge.log").read_text() if m else ""
+    return log, out
+
+
+def bench_graph(sim_s: float, rows: list, tmp: Path) -> None:
+    log, out = run_sh(["--duration", str(sim_s)], tmp)
+    m = re.search(r"loop sim/wall ([0-9.]+)", log)
+    rows.append((f"lockstep walking graph (run.sh, {sim_s:g} s)", float(m.group(1)) if m else float("nan"),
+                 float("nan"), "real-time factor of the loop from the first sample; "
+                 + ("no fall" if "no fall" in out else "FELL or failed: see run.sh output")))
+
+
+def bench_realtime(sim_s: float, rows: list, tmp: Path) -> None:
+    log, out = run_sh(["--realtime", "--fast-streams", "--duration", str(sim_s)], tmp)
+    m = re.search(r"deadline misses (\d+)", log)
+    rtf = re.search(r"loop sim/wall ([0-9.]+)", log)
+    cycles = int(round(sim_s / 0.005))
+    fell = "no fall" not in out
+    rows.append((f"realtime graph x1, all 0.5 ms streams, {sim_s:g} s", float(rtf.group(1)) if rtf else float("nan"),
+                 float("nan"), f"deadline misses {m.group(1) if m else '?'} of {cycles} cycles; "
+                 + ("FELL (see bag_report)" if fell else "no fall")))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sim-seconds", type=float, default=4.0, help="batch and bridge runs [sim s]")
+    ap.add_argument("--thesis-seconds", type=float, default=20.0, help="the thesis's runs [sim s] (20 as in the thesis)")
+    ap.add_argument("--graph-seconds", type=float, default=4.0)
+    ap.add_argument("--realtime-seconds", type=float, default=60.0)
+    ap.add_argument("--skip", default="", help="comma-separated: batch,thesis,executor,bridge,graph,realtime")
+    a = ap.parse_args(argv)
+    skip = set(filter(None, a.skip.split(",")))
+    os.environ.setdefault("BENCH_DOMAIN_ID", os.environ.get("ROS_DOMAIN_ID", "91"))
+    print(f"# before: {load()}", flush=True)
+    raw = rtf_raw(a.sim_seconds)
+    rows = [("raw mj_step of nao_v6.xml (baseline)", raw, 1.0, f"{0.0005 / raw * 1e6:.1f} us per step")]
+    with tempfile.TemporaryDirectory(prefix="bench_speed_") as tmp:
+        steps = [("batch", lambda: bench_batch(a.sim_seconds, raw, rows)),
+                 ("thesis", lambda: bench_thesis(a.thesis_seconds, rows)),
+                 ("executor", lambda: bench_executor(a.thesis_seconds, rows)),
+                 ("bridge", lambda: bench_bridge(a.sim_seconds, raw, rows)),
+                 ("graph", lambda: bench_graph(a.graph_seconds, rows, Path(tmp))),
+                 ("realtime", lambda: bench_realtime(a.realtime_seconds, rows, Path(tmp)))]
+        for name, fn in steps:
+            if name not in skip:
+                print(f"# {name} ...", file=sys.stderr, flush=True)
+                fn()
+    print(f"# after: {load()}")
+    print(f"\n{'what':58s} {'sim s/wall s':>12s} {'ratio':>7s}  notes")
+    for name, rtf, ratio, note in rows:
+        r1 = "" if rtf != rtf else f"{rtf:12.2f}"
+        r2 = "" if ratio != ratio else f"{ratio:7.3f}"
+        print(f"{name:58s} {r1:>12s} {r2:>7s}  {note}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
