@@ -227,9 +227,9 @@ class LegKinematics:
         return (-(R[0] * ax + R[3] * ay + R[6] * az), -(R[1] * ax + R[4] * ay + R[7] * az),
                 -(R[2] * ax + R[5] * ay + R[8] * az))
 
-    def _leg_given_q0(self, side, p, R, q0, clamp=False):
-        """5-DoF solution with fixed q0 (p 3-tuple, R 9-tuple);
-        returns (q6 tuple, residual = x of the roll·pitch y-column)."""
+    def _leg_given_q0(self, side, p, R, q0, clamp=False, A=None):
+        """5-DoF solution with fixed q0 (p 3-tuple, R 9-tuple; A = the HipYawPitch rotation
+        of q0 when the caller has it); returns (q6 tuple, residual = x of the roll·pitch y-column)."""
         vx, vy, vz = self._hip_from_foot(side, p, R)   # hip seen from the foot frame
         q5 = math.atan2(vy, vz)
         L = math.sqrt(vx * vx + vy * vy + vz * vz)
@@ -250,7 +250,7 @@ class LegKinematics:
         beta = math.acos(max(-1.0, min(1.0, cb)))     # tibia vs. ankle-hip line
         q4 = -(math.atan2(vx, math.hypot(vy, vz)) + beta)
         # M = Raxis(q0)^T R Rx(-q5); only the five entries used below are formed
-        A = _raxis(self._axis_t[side], q0)
+        A = A or _raxis(self._axis_t[side], q0)
         n00 = A[0] * R[0] + A[3] * R[3] + A[6] * R[6]
         n01 = A[0] * R[1] + A[3] * R[4] + A[6] * R[7]
         n02 = A[0] * R[2] + A[3] * R[5] + A[6] * R[8]
@@ -303,26 +303,27 @@ class LegKinematics:
         # follower: rotate its sole about its own vertical until the residual vanishes (Newton
         # steps on the residual alone; the full leg solution only for the final yaw)
         delta = 0.0
-        qf, res = self._leg_given_q0(follow, pf, Rf, q0, clamp)
+        A = _raxis(self._axis_t[follow], q0)         # the follower's HipYawPitch rotation, fixed
+        qf, res = self._leg_given_q0(follow, pf, Rf, q0, clamp, A)
         if abs(res) < self._tol:
             return (q_lead, qf, delta) if lead == "left" else (qf, q_lead, delta)
         for _ in range(self._iters):
             if abs(res) < self._tol:
                 break
             h = 1e-6
-            d = (self._residual(follow, pf, _post_rz(Rf, delta + h), q0) - res) / h
+            d = (self._residual(follow, pf, _post_rz(Rf, delta + h), A) - res) / h
             if d == 0.0:
                 break
             delta -= res / d
-            res = self._residual(follow, pf, _post_rz(Rf, delta), q0)
-        qf, _ = self._leg_given_q0(follow, pf, _post_rz(Rf, delta), q0, clamp)
+            res = self._residual(follow, pf, _post_rz(Rf, delta), A)
+        qf, _ = self._leg_given_q0(follow, pf, _post_rz(Rf, delta), q0, clamp, A)
         return (q_lead, qf, delta) if lead == "left" else (qf, q_lead, delta)
 
-    def _residual(self, side, p, R, q0) -> float:
-        """The residual of :meth:`_leg_given_q0` alone (the same arithmetic, nothing else)."""
+    def _residual(self, side, p, R, A) -> float:
+        """The residual of :meth:`_leg_given_q0` alone (the same arithmetic, nothing else);
+        A = the HipYawPitch rotation."""
         _, vy, vz = self._hip_from_foot(side, p, R)
         q5 = math.atan2(vy, vz)
-        A = _raxis(self._axis_t[side], q0)
         n01 = A[0] * R[1] + A[3] * R[4] + A[6] * R[7]
         n02 = A[0] * R[2] + A[3] * R[5] + A[6] * R[8]
         return n01 * math.cos(q5) - n02 * math.sin(q5)

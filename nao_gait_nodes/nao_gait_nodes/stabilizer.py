@@ -298,8 +298,9 @@ class Stabilizer:
         w = self._w_ret
         w2, ww = 2 * w, w * w
         dt, lim = self.dt, self._dc_lim
-        dcv = tuple(dcv[i] + (virt_acc[i] - w2 * dcv[i] - ww * dc[i]) * dt for i in (0, 1))
-        dc = tuple(min(max(dc[i] + dcv[i] * dt, -lim), lim) for i in (0, 1))
+        dcv = (dcv[0] + (virt_acc[0] - w2 * dcv[0] - ww * dc[0]) * dt,
+               dcv[1] + (virt_acc[1] - w2 * dcv[1] - ww * dc[1]) * dt)
+        dc = (min(max(dc[0] + dcv[0] * dt, -lim), lim), min(max(dc[1] + dcv[1] * dt, -lim), lim))
         self._dc, self._dcv = dc, dcv
         self.dc, self.dcv = np.array(dc), np.array(dcv)
         if self._n % self._every == 0:
