@@ -19,16 +19,24 @@ import time
 import numpy as np
 from rclpy.node import Node
 
-from nao_sim_bridge.config_util import package_config
-from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
+from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
+from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
 from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_node, sensor_frame,
                         step_index)
 from .sync import StampSync
+from .gaits import GAITS
+from .viz import plan_shapes, sole_box
 from .tiers import PlannerTier, robot_state
 
 DEFAULTS = package_config(__file__, "gait_node")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "gait_node"))
+PARAM_RULES = {   # sanity bounds (a step outside 10 us..1 s is a typo), not model values
+    "gait": ParamRule(choices=tuple(GAITS)),
+    "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
+    "command_at_s": ParamRule(range=(0.0, 1e9)),
+}
 INPUTS = ("/joint_states_20ms", "/sensors/imu_20ms", "/sensors/fsr/cells_20ms")
 
 
@@ -43,13 +51,15 @@ def keyframe_soles(keyframe: str):
 class GaitNode(Node):
     def __init__(self):
         super().__init__("gait_planner")
-        p = self.p = declare_from_yaml(self, DEFAULTS)
+        p = self.p = declare_from_yaml(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS)
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
         self.tier = PlannerTier(p["gait"], optional_yaml(p["gait_config"]), p["command"], p["command_at_s"])
         self.l0, self.r0 = keyframe_soles(p["keyframe"])
         self.pub_plan = contract_publisher(self, "/gait/plan")
+        self.pub_markers = contract_publisher(self, "/gait/markers") if p["publish_markers"] else None
+        self._sole_box = sole_box()
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
                                     f"gait_planner {p['gait']} (20 ms tier)", 0.02)
         self.sync = StampSync(INPUTS)
@@ -63,6 +73,27 @@ class GaitNode(Node):
         self.last_k = -1        # last sample planned
         self.last_plan = None   # its message, repeated if the sample is resent
         self.get_logger().info(f"gait planner up: gait={p['gait']} lockstep={p['lockstep']}")
+
+    def _markers(self, plan, stamp):
+        """The plan as a MarkerArray (viz.plan_shapes): footsteps, ZMP, CoM and DCM paths."""
+        from geometry_msgs.msg import Point
+        from visualization_msgs.msg import Marker, MarkerArray
+        arr = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
+        for k, sh in enumerate(plan_shapes(plan, self._sole_box)):
+            m = Marker(ns=sh["ns"], id=sh.get("id", 0), action=Marker.ADD)
+            m.header.frame_id, m.header.stamp = "world", stamp
+            m.color.r, m.color.g, m.color.b, m.color.a = sh["color"]
+            m.pose.orientation.w = 1.0
+            if sh["kind"] == "line":
+                m.type, m.scale.x = Marker.LINE_STRIP, 0.004
+                m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in sh["points"]]
+            else:
+                m.type = Marker.CUBE
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = sh["xyz"]
+                m.pose.orientation.z, m.pose.orientation.w = math.sin(sh["yaw"] / 2), math.cos(sh["yaw"] / 2)
+                m.scale.x, m.scale.y, m.scale.z = sh["size"]
+            arr.markers.append(m)
+        return arr
 
     def _on_input(self, name: str, msg) -> None:
         try:
@@ -120,6 +151,8 @@ class GaitNode(Node):
             self.last_plan = tc.plan_to_msg(plan, frame.t_s)
             self.pub_plan.publish(self.last_plan)
             self.diag.cycle(time.perf_counter() - t0)
+            if self.pub_markers is not None:
+                self.pub_markers.publish(self._markers(plan, self.last_plan.header.stamp))
         self.diag.maybe_publish()
 
 
