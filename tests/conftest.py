@@ -19,18 +19,23 @@ from nao_sim_bridge.procs import stop_process_groups
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-# Each test run takes its own block of domain ids (NAO_TEST_DOMAIN_BASE, else one picked from
-# the process id), so two runs on one machine do not see each other's nodes.
+# Each test run takes its own sequence of domain ids (starting at NAO_TEST_DOMAIN_BASE, else at
+# one picked from the process id), so two runs on one machine do not see each other's nodes. The
+# sequence wraps around within 1..232 (the largest id Fast DDS maps to ports on Linux): tests run
+# one after the other and each ends its processes, so reusing an id after 232 tests is safe, and
+# a suite with more ROS tests than ids left above its base no longer fails at setup.
+_DOMAIN_MIN, _DOMAIN_MAX = 1, 232
 _DOMAIN_BASE = int(os.environ.get("NAO_TEST_DOMAIN_BASE", str(11 + (os.getpid() % 4) * 50)))
-_domain_ids = itertools.count(_DOMAIN_BASE)
+if not _DOMAIN_MIN <= _DOMAIN_BASE <= _DOMAIN_MAX:
+    raise RuntimeError(f"NAO_TEST_DOMAIN_BASE must be in {_DOMAIN_MIN}..{_DOMAIN_MAX}, got {_DOMAIN_BASE}")
+_domain_ids = (_DOMAIN_MIN + (_DOMAIN_BASE - _DOMAIN_MIN + k) % (_DOMAIN_MAX - _DOMAIN_MIN + 1)
+               for k in itertools.count())
 
 
 @pytest.fixture
 def ros_domain(monkeypatch):
     """A fresh ROS_DOMAIN_ID for this test, set in os.environ (children inherit it)."""
     did = next(_domain_ids)
-    if did > 232:   # the largest domain id Fast DDS maps to ports on Linux
-        raise RuntimeError("ran out of test ROS domain ids (set NAO_TEST_DOMAIN_BASE lower)")
     monkeypatch.setenv("ROS_DOMAIN_ID", str(did))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     monkeypatch.delenv("ROS_LOCALHOST_ONLY", raising=False)
