@@ -17,5 +17,9 @@ setup(
     zip_safe=True,
     description="Parallel walk/run/hop gait planner on the divergent component of motion (Honda push recovery).",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": ["mode_planner = mode_planner_node.node:main"],
+        # the gait registry of nao_gait_nodes finds this gait here (no static import of this package)
+        "nao_gait_nodes.gaits": ["mode_planner = mode_planner_node.mode_planner:ModePlanner"],
+    },
 )

@@ -54,6 +54,9 @@ class Plan:
     com_vel: optional (n, 3) CoM velocity [m/s] (the state manager then interpolates the CoM
     with cubic Hermite; without it, finite differences). zmp_ref: optional (n, 2) the gait's
     ZMP reference (``zmp`` is then the model's ZMP). Both optional and additive.
+    flight: optional (n,) 1 where no foot touches the ground (support "none": run/hop flight
+    phases of the mode planner; ``support`` then names the foot that took off), else 0; None =
+    never in flight. The CoM height is com[:, 2].
     """
     t_s: np.ndarray
     com: np.ndarray
@@ -66,6 +69,7 @@ class Plan:
     com_vel: Optional[np.ndarray] = None
     zmp_ref: Optional[np.ndarray] = None
     ankle_offset: Optional[np.ndarray] = None
+    flight: Optional[np.ndarray] = None
 
     def __post_init__(self):
         n = len(self.t_s)
@@ -83,6 +87,11 @@ class Plan:
                 if a.shape != (n, width):
                     raise ValueError(f"Plan.{name} has shape {a.shape}, expected ({n}, {width})")
                 setattr(self, name, a)
+        if self.flight is not None:
+            f = np.asarray(self.flight, dtype=float)
+            if f.shape != (n,):
+                raise ValueError(f"Plan.flight has shape {f.shape}, expected ({n},)")
+            self.flight = f
         if self.torso_pitch is None:
             self.torso_pitch = np.zeros(n)
         if n > 1 and np.any(np.diff(self.t_s) <= 0):
@@ -103,6 +112,8 @@ class Reference:
     extra: dict = field(default_factory=dict)
     #: pitch, roll [rad] the stabilizer adds to the support ankle (Plan.ankle_offset)
     ankle_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    #: True in a planned flight phase (Plan.flight): no foot on the ground, no ground torque
+    flight: bool = False
 
 
 def standing_plan(t_s: float, horizon_s: float, dt_s: float, com_xy, com_height_m: float,

@@ -42,7 +42,7 @@ import yaml
 
 from nao_gait_nodes import metrics
 from nao_gait_nodes.footsteps import load_config
-from nao_gait_nodes.gaits import GAITS
+from nao_gait_nodes.gaits import GAITS, registered_gaits
 from nao_sim_bridge.procs import stop_process_groups
 
 MODES = ("batch", "graph")
@@ -64,9 +64,9 @@ def runner_config(overrides: Optional[dict] = None) -> dict:
 
 def check_names(gaits, scenarios, cfg: dict) -> None:
     """ValueError naming the known gaits / scenarios for any unknown name."""
-    bad = [g for g in gaits if g not in GAITS]
+    bad = [g for g in gaits if g not in registered_gaits()]
     if bad:
-        raise ValueError(f"unknown gait(s) {bad}; choose from {sorted(GAITS)}")
+        raise ValueError(f"unknown gait(s) {bad}; choose from {sorted(registered_gaits())}")
     bad = [s for s in scenarios if s not in cfg["scenarios"]]
     if bad:
         raise ValueError(f"unknown scenario(s) {bad}; choose from {list(cfg['scenarios'])}")
@@ -806,7 +806,7 @@ def sweep_markdown(sweep: dict) -> str:
          f"while walking forward at the gait's forward command, pushed at t = {sw['impulse_push_t_s']} s "
          f"(tried {sw['impulse_Ns']} N s; robot mass {sweep['mass_kg']:.2f} kg). Rows in sweep.csv.", "",
          "| gait | forward [m/s] | sideward [m/s] | survived impulse [N s] ([N s/kg]) |", "|---|---|---|---|"]
-    gaits = sorted({g for g, _ in sweep["best"]}, key=lambda g: list(GAITS).index(g))
+    gaits = sorted({g for g, _ in sweep["best"]}, key=lambda g: list(registered_gaits()).index(g))
     for g in gaits:
         cells = []
         for scen in ("forward", "sideward"):

@@ -19,6 +19,11 @@ Implements ``nao_sim_bridge.controller.Controller`` (reset / set_reference / upd
    soles, then τ_GR realised as ankle-angle offsets on the support foot/feet
    (δq = share·τ_GR / K_ankle: pitch for x, roll for y).
 
+Flight (a reference with ``flight`` set: the mode planner's run/hop, support "none"): while the
+FSR also shows both feet unloaded (sum below ``flight_fsr_fraction`` of m g each) there is no
+ground torque: τ_GR = 0, no ankle offsets, the whole τ_stab goes to the desired model; a load on
+either foot (touch-down, from the FSR) restores the ground torque at once.
+
 With zero error the output is exactly the plain IK of the reference.
 """
 from __future__ import annotations
@@ -242,6 +247,12 @@ class Stabilizer:
         q[LEG_SLOTS["right"]] = qr
         return q
 
+    def feet_unloaded(self, fsr) -> bool:
+        """Both feet's FSR sums below flight_fsr_fraction * m g (DESIGN §7's flight test)."""
+        f = np.asarray(fsr, float)
+        lim = float(self.cfg["flight_fsr_fraction"]) * self.m * self.g
+        return bool(np.sum(f[:4]) < lim and np.sum(f[4:8]) < lim)
+
     # ------------------------------------------------------------------ the 0.5 ms step
     def update(self, frame: SensorFrame) -> JointCommand:
         ref = self.ref
@@ -264,6 +275,11 @@ class Stabilizer:
         dv = dv - self.dcv
         tau_stab = self.stabilizing_torque(dx, dv)
         tau_gr, tau_virt, p_sat = self.model_zmp(tau_stab, ref)
+        airborne = bool(getattr(ref, "flight", False)) and self.feet_unloaded(frame.fsr)
+        if airborne:                 # flight: no ground torque (seed 001 eq. 15: zero in flight)
+            tau_gr = np.zeros(2)
+            tau_virt = -np.asarray(tau_stab, float)
+            p_sat = np.asarray(ref.zmp, float)
         # desired-model correction: δc̈ = g_v τ_virt/(m z0) − 2 w δċ − w² δc   (w = return rate)
         virt_acc = float(c["virtual_torque_gain"]) * tau_virt / (self.m * self.z0)
         w = 2 * math.pi * float(c["virtual_return_hz"])
@@ -284,7 +300,10 @@ class Stabilizer:
         # ankle torque offsets (τ_GR) on the support foot / feet
         K = self.K_ankle
         lim = float(c["ankle_offset_limit_rad"])
-        if abs(ref.support) > 0.5:
+        if airborne:
+            feet = ()
+            share = 0.0
+        elif abs(ref.support) > 0.5:
             feet = ("L",) if ref.support > 0 else ("R",)
             share = float(c["torque_ratio_single"])
         else:
@@ -299,7 +318,7 @@ class Stabilizer:
             q[_I[s + "AnkleRoll"]] += d_roll
             if len(feet) == 1 and hr:
                 q[_I[s + "HipRoll"]] += hr if s == "L" else -hr
-        if len(feet) == 1:
+        if len(feet) == 1 and not airborne:
             # the gait's own support-ankle feedback (Walk2014's gyro feedback, Plan.ankle_offset)
             off = ref.ankle_offset
             q[_I[feet[0] + "AnklePitch"]] += off[0]

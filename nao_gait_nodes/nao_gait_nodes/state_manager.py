@@ -5,8 +5,8 @@ Two jobs between the 20 ms planner and the 0.5 ms stabilizer:
 1. **Interpolation**: the planner's :class:`~nao_gait_nodes.gait_api.Plan` is sampled coarsely;
    :meth:`StateManager.reference` returns a :class:`~nao_gait_nodes.gait_api.Reference` at any
    time: CoM by cubic Hermite interpolation (with the plan's ``com_vel`` if it has one, else
-   finite differences), ZMP / DCM / soles / torso pitch linearly (yaw unwrapped), support =
-   the value of the sample at or before t. All values are exact at the knots.
+   finite differences), ZMP / DCM / soles / torso pitch linearly (yaw unwrapped), support and
+   flight (support "none") = the value of the sample at or before t. All values are exact at the knots.
    When a new plan arrives whose value at the switching time differs from the old plan's
    (the planner started from a different state), the difference is blended out linearly over
    ``blend_s`` so the reference stays continuous between plans.
@@ -65,9 +65,10 @@ class _PlanSampler:
         sup = p.support[i + 1] if t >= t1 else p.support[i]
         held = i + 1 if t >= t1 else i
         ankle = p.ankle_offset[held] if p.ankle_offset is not None else _NO_OFFSET
+        flight = bool(p.flight[held] > 0.5) if p.flight is not None else False
         return dict(com=com, com_vel=vel, zmp=lin(p.zmp), dcm=lin(p.dcm), l_sole=lin(self.l),
                     r_sole=lin(self.r), support=float(sup), torso_pitch=float(lin(p.torso_pitch)),
-                    ankle_offset=ankle)
+                    ankle_offset=ankle, flight=flight)
 
 
 class StateManager:
@@ -119,7 +120,7 @@ class StateManager:
                          l_sole=np.asarray(s["l_sole"], float), r_sole=np.asarray(s["r_sole"], float),
                          support=s["support"], torso_pitch=s["torso_pitch"],
                          extra={"dcm": np.asarray(s["dcm"], float)},
-                         ankle_offset=np.array(s["ankle_offset"], float))
+                         ankle_offset=np.array(s["ankle_offset"], float), flight=s["flight"])
 
     def add_virtual_acc(self, virt_acc) -> None:
         """Accumulate the stabilizer's virtual CoM acceleration τ_virt/(m z) (each 5 ms tick)."""

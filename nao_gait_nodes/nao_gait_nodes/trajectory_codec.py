@@ -9,7 +9,8 @@ of them is recorded and can be inspected in Foxglove. Layout
 * ``zmp``, ``zmp_ref``, ``dcm``: translation x, y (``zmp_ref``/``dcm`` NaN when not modelled);
 * ``l_sole``, ``r_sole``: sole position, rotation = yaw;
 * ``phase``: not a place; translation = (support, l_sole yaw, r_sole yaw), its
-  velocity linear = (torso pitch, sample time t_s, 0), angular = the support-ankle
+  velocity linear = (torso pitch, sample time t_s, flight), flight = 1 in a planned flight
+  phase (support "none", Plan.flight; 0 and absent alike for gaits without), angular = the support-ankle
   offset (pitch, roll, 0) [rad] (NaN when the plan has none). These carry the exact
   float64 values, so decode(encode(plan)) is bit-identical and a lockstep graph
   run computes what a batch run computes; the rotations above are for viewers.
@@ -67,7 +68,7 @@ def _twist(x: float, y: float, z: float) -> Twist:
 
 
 def _point(t_s, answered_t_s, com, com_vel, zmp, zmp_ref, dcm, l_sole, r_sole, support, torso_pitch,
-           ankle_offset):
+           ankle_offset, flight=0.0):
     p = MultiDOFJointTrajectoryPoint()
     p.transforms = [
         _tf(com[0], com[1], com[2], pitch=torso_pitch),
@@ -80,7 +81,7 @@ def _point(t_s, answered_t_s, com, com_vel, zmp, zmp_ref, dcm, l_sole, r_sole, s
     ]
     v = [Twist() for _ in PLAN_FRAMES]
     v[_I["com"]] = _twist(*com_vel)
-    v[_I["phase"]] = _twist(torso_pitch, t_s, 0.0)
+    v[_I["phase"]] = _twist(torso_pitch, t_s, flight)
     v[_I["phase"]].angular.x, v[_I["phase"]].angular.y = float(ankle_offset[0]), float(ankle_offset[1])
     p.velocities = v
     p.time_from_start = _duration(t_s - answered_t_s)
@@ -101,9 +102,10 @@ def plan_to_msg(plan: Plan, answered_t_s: float) -> MultiDOFJointTrajectory:
     com_vel = plan.com_vel if plan.com_vel is not None else np.full((n, 3), np.nan)
     zmp_ref = plan.zmp_ref if plan.zmp_ref is not None else np.full((n, 2), np.nan)
     ankle = plan.ankle_offset if plan.ankle_offset is not None else np.full((n, 2), np.nan)
+    flight = plan.flight if plan.flight is not None else np.zeros(n)
     msg.points = [
         _point(plan.t_s[i], answered_t_s, plan.com[i], com_vel[i], plan.zmp[i], zmp_ref[i], plan.dcm[i],
-               plan.l_sole[i], plan.r_sole[i], plan.support[i], plan.torso_pitch[i], ankle[i])
+               plan.l_sole[i], plan.r_sole[i], plan.support[i], plan.torso_pitch[i], ankle[i], flight[i])
         for i in range(n)]
     return msg
 
@@ -124,11 +126,11 @@ def _fields(msg):
     t = np.empty(n)
     com = np.empty((n, 3)); com_vel = np.empty((n, 3)); zmp = np.empty((n, 2)); zmp_ref = np.empty((n, 2))
     dcm = np.empty((n, 2)); l = np.empty((n, 4)); r = np.empty((n, 4)); sup = np.empty(n); pitch = np.empty(n)
-    ankle = np.empty((n, 2))
+    ankle = np.empty((n, 2)); flight = np.empty(n)
     for i, p in enumerate(msg.points):
         tf, vel = p.transforms, p.velocities
         ph, phv = tf[_I["phase"]].translation, vel[_I["phase"]].linear
-        sup[i], pitch[i], t[i] = ph.x, phv.x, phv.y
+        sup[i], pitch[i], t[i], flight[i] = ph.x, phv.x, phv.y, phv.z
         ankle[i] = (vel[_I["phase"]].angular.x, vel[_I["phase"]].angular.y)
         c = tf[_I["com"]].translation
         com[i] = (c.x, c.y, c.z)
@@ -144,7 +146,9 @@ def _fields(msg):
             raise ValueError(f"trajectory frame {name} holds NaN/inf")
     if not np.all(np.isfinite(t)):
         raise ValueError("trajectory sample times hold NaN/inf")
-    return t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle
+    if not np.all(np.isfinite(flight)):
+        raise ValueError("trajectory flight flags hold NaN/inf")
+    return t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight
 
 
 def _or_none(a: np.ndarray) -> Optional[np.ndarray]:
@@ -152,26 +156,27 @@ def _or_none(a: np.ndarray) -> Optional[np.ndarray]:
 
 
 def plan_from_msg(msg) -> Plan:
-    t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle = _fields(msg)
+    t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight = _fields(msg)
     return Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
-                com_vel=_or_none(com_vel), zmp_ref=_or_none(zmp_ref), ankle_offset=_or_none(ankle))
+                com_vel=_or_none(com_vel), zmp_ref=_or_none(zmp_ref), ankle_offset=_or_none(ankle),
+                flight=flight if np.any(flight != 0) else None)
 
 
 def references_to_msg(refs: List[Reference], answered_t_s: float) -> MultiDOFJointTrajectory:
     msg = MultiDOFJointTrajectory()
     _header(msg, answered_t_s)
     msg.points = [_point(r.t_s, answered_t_s, r.com, r.com_vel, r.zmp, _NAN2, r.extra.get("dcm", _NAN2),
-                         r.l_sole, r.r_sole, r.support, r.torso_pitch, r.ankle_offset)
+                         r.l_sole, r.r_sole, r.support, r.torso_pitch, r.ankle_offset, float(r.flight))
                   for r in refs]
     return msg
 
 
 def references_from_msg(msg) -> List[Reference]:
-    t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle = _fields(msg)
+    t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle, flight = _fields(msg)
     ankle = np.nan_to_num(ankle, nan=0.0)
     return [Reference(t_s=float(t[i]), com=com[i], com_vel=com_vel[i], zmp=zmp[i], l_sole=l[i],
                       r_sole=r[i], support=float(sup[i]), torso_pitch=float(pitch[i]),
-                      extra={"dcm": dcm[i]}, ankle_offset=ankle[i])
+                      extra={"dcm": dcm[i]}, ankle_offset=ankle[i], flight=bool(flight[i] > 0.5))
             for i in range(len(t))]
 
 

@@ -43,6 +43,9 @@ support_hip_roll_rad: 0.0
 # (measured torso tilt) in single support; see Stabilizer.plain_ik.
 swing_tilt_compensation: true
 swing_relative_to: measured  # measured: FK of the measured support leg; desired: the planned support sole
+# Flight (Reference.flight, the mode planner's run/hop): no ground torque while both FSR sums are
+# below this fraction of m g (DESIGN §7: flight = both feet below 5 % of m g).
+flight_fsr_fraction: 0.05
 ik_every_n: 1                 # recompute the leg IK every n steps (feedback terms every step)
 
 # The gait this stabilizer serves ("" = none): its per_gait settings apply under any explicit
@@ -60,3 +63,5 @@ per_gait:
   # walk2014: the shared defaults (forward faster with the lipm3d setting, 12.6 against 8.5 cm/s
   # at 15 cm/s commanded, but sideward it then drifts backwards).
   walk2014: {}
+  # mode_planner (mode_planner_node): as zmp_preview, whose CoM/ZMP references it resembles most
+  mode_planner: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}

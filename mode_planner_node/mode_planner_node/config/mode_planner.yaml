@@ -1,0 +1,101 @@
+# Parallel walk / run / hop planner (seed 001, Honda push recovery, Sections IV-V).
+# Every number is the paper's where it gives one; the paper gives few, so most are ASSUMPTIONS,
+# marked as such with the reason. Units: m, s, N, kg, rad.
+
+g_mps2: 9.81
+mass_kg: null                # m: null = total mass of the MuJoCo model (5.36 kg)
+planner_dt_s: 0.02           # the paper's planner period (Section II: 20 ms)
+sample_dt_s: 0.01            # ASSUMPTION: discretisation of the LTVIP (eq. 5); 1/2 of the planner period,
+                             # fine enough for 0.3 s steps (30 samples/step), cheap enough for 20 ms cycles
+plan_horizon_s: 0.2          # length of the Plan handed to the state manager (as the other gaits)
+z0_m: 0.26                   # nominal CoM height above the ground (NAO standing keyframe CoM ~0.262 m)
+
+# --- the command (Fig. 5): footsteps = v_des + v_offset,i ; three steps (target gait 2 + first cyclic) ---
+step_duration_s: 0.3         # T (nao_gait_nodes footsteps.yaml: 0.3 s walks on this model)
+double_support_ratio: 0.2    # walking: T_ds / T (footsteps.yaml)
+foot_spacing_y_m: 0.10       # |v_offset,L - v_offset,R| = distance between the hip joints (2 * HipOffsetY)
+start_delay_s: 0.3           # standing before the first step (footsteps.yaml)
+max_vx_mps: 0.25             # ASSUMPTION: command clamp (footsteps.yaml max_step_x 0.08 m / 0.3 s)
+max_vy_mps: 0.12
+zmp_offset_x_m: 0.02         # desired ZMP in the support sole (footsteps.yaml zmp_offset_x_m)
+swing_height_m: 0.02         # walking swing apex (footsteps.yaml)
+
+# --- support polygon and friction (eq. 15) ---
+polygon_margin_m: 0.01       # the sole outline (nao_v6_params.yaml `sole`) shrunk by this (stabilizer.yaml)
+friction_mu: 1.0             # ASSUMPTION: the planner's friction cone; the sim has mu = 1000 (thesis), but
+                             # a real floor gives ~1; |x_dd| <= mu (g + z_dd)
+
+# --- flywheel (eqs. 16-18): the upper body rotating about the hip pitch axis ---
+flywheel_inertia_kgm2: null  # I_wheel about the hip pitch axis: null = upper body (torso, head, arms) of the MJCF
+flywheel_max_torque_Nm: 1.5  # ASSUMPTION: what the hip pitch servos can spare (URDF HipPitch effort ~1.33-3.0 N m)
+flywheel_max_angle_rad: 0.25 # ASSUMPTION: torso pitch excursion kept clear of the IK limits
+flywheel_axes: [true, false] # x (sagittal, torso pitch) used; y (lateral) off: the Plan carries no torso roll
+
+# --- cyclic gait criterion and template torque (eqs. 8-14) ---
+template: support_until_cyclic   # tau_template = -m (g + z_dd) * 1 m wherever there is ground contact in the target gait
+
+# --- footstep and timing modification (eqs. 19-21), approximated gradient descent ---
+modification:
+  iterations: 6              # ASSUMPTION: gradient steps per variable set per cycle (timing, then footsteps)
+  df_m: 0.005                # df of eq. (20) [m] (paper: "heuristically determined small values")
+  dT_s: 0.01                 # dT of eq. (21) [s]
+  step_f_m: 0.02             # ASSUMPTION: first trial length of a (normalised) gradient step on f, halved
+  step_T_s: 0.02             #   until the exact cost decreases (backtracking, at most `backtracks` times)
+  backtracks: 3
+  approx_model: lti          # tau_err~ of eqs. (20-21): constant-height LIP ("LTI pendulum of [8]")
+
+# --- step periods (Section V-C): a step is divided into n periods; limits per period ---
+step_periods: 4              # ASSUMPTION: the paper's figures show 4 step periods per step
+modify_footstep_until_period: 3   # the current swing target may change in periods < 3 (late phase frozen, Fig. 11)
+modify_timing_until_period: 3
+jump_until_period: 2         # switching the current step to run/hop allowed in periods < 2; later: from the next step
+
+# --- ranking (eqs. 22-23) ---
+w1: 1.0
+w2: 0.01                     # ASSUMPTION: weight of e_energy = sum |z_dd[k]| (samples of sample_dt_s)
+switch_margin: 0.2           # damping of the Hop/Run oscillation (Fig. 11c): keep the current mode unless the
+                             # best other is lower by this fraction of its cost (0 = the paper's plain argmin)
+stability_eps: 1.0e-6        # e_stability below this counts as 0 (stable: ties broken by e, then energy)
+
+# --- the modes (Section V-A): CoM height acceleration, foot trajectory and limits per mode ---
+modes: [walk, run, hop]
+mode:
+  walk:
+    flight_s: 0.0
+    double_support_ratio: 0.2
+    step_T_min_s: 0.22       # ASSUMPTION: 0.25 s fell on this model (footsteps.yaml), a bit of margin
+    step_T_max_s: 0.45
+    # footstep limits relative to v_offset of the swing foot, in the support frame (Fig. 5)
+    step_x_min_m: -0.06
+    step_x_max_m: 0.08       # footsteps.yaml max_step_x_m
+    step_y_out_m: 0.06       # outward of the nominal swing place
+    step_y_in_m: 0.02        # inward (towards / under the support foot); foot widths keep the legs apart
+  run:
+    flight_s: 0.04           # ASSUMPTION: a short flight (apex v_z^2/2g = 2 mm) within the NAO's knee torque
+    double_support_ratio: 0.0
+    step_T_min_s: 0.20
+    step_T_max_s: 0.40
+    step_x_min_m: -0.08
+    step_x_max_m: 0.12       # "the limit for running is wider than walking"
+    step_y_out_m: 0.08
+    step_y_in_m: 0.02
+  hop:
+    flight_s: 0.04
+    double_support_ratio: 0.0
+    step_T_min_s: 0.16       # "the single support when hopping should be shorter than when walking"
+    step_T_max_s: 0.30
+    step_x_min_m: -0.06
+    step_x_max_m: 0.08
+    step_y_out_m: 0.06
+    step_y_in_m: 0.10        # "only the limit for hopping allows to step on the supporting foot"
+flight_foot_lift_m: 0.01     # run/hop: both soles this far up at the flight apex (foot trajectory)
+
+# which parts are on (the Section VI variants): a = footsteps only, b = + timing, c = + mode switching
+modify_footsteps: true
+modify_timing: true
+mode_switching: true
+fixed_mode: walk             # the mode used when mode_switching is false
+
+use_virtual_torque: true     # apply the stabilizer's mean virtual torque tau_virt = m z virt_acc over the
+                             # first planner period of the target gait (eq. 12); ASSUMPTION: held one period
+parallel: true               # evaluate the modes in persistent worker processes (parallel.py)

@@ -1,0 +1,85 @@
+"""Cyclic-gait stability criterion on the LTVIP's DCM and the template torque (seed 001, Section
+IV-C, eqs. 8-14, Fig. 7).
+
+The command has three steps: the target gait (steps 0, 1, from now to k_c0) and the first step of
+the cyclic gait, copied once more (steps 2, 3, from k_c0 to k_ce), so the cyclic gait has two
+steps ending on the same foot. With the cyclic gait's DCM split (eq. 7 of phi(k_ce, k_c0):
+lambda_q, v_q), eq. (8) q[k_ce] = lambda_q q[k_c0] + q_u[k_ce] holds exactly, where eq. (9)
+q_u[k_ce] = v_q^T sum phi(k_ce, i+1) B[i] u[i]. The cyclic criterion, eq. (10): the DCM at the
+end, seen from the support foot there (Sigma_cyclic), equals the DCM at the start seen from the
+support foot at the start (Sigma_target):
+
+    R_z (q[k_c0] - s_c0) = q[k_ce] - s_ce   =>   q[k_c0] = (R_z - lambda_q I)^-1 (q_u[k_ce] - s_ce + R_z s_c0)
+
+(eq. 10 with R_z o = s_ce - R_z s_c0 in world coordinates) — the *target DCM*.
+
+Target gait, eq. (11): the state reaches q[k_c0] = q_target. The DCM of the target gait is taken
+as the projection v_q . x[k_c0] of the exact state propagation (eq. 6); it equals eq. (8)'s
+lambda q[0] + q_u when the target gait repeats the cyclic gait's height profile.
+Eq. (12): tau_req = tau_virt + tau_des + alpha tau_template; eq. (13) splits q_u the same way and
+eq. (14) gives alpha per horizontal axis.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .ltvip import dcm_decomposition, divergent_row_weights, transition
+
+
+@dataclass
+class CyclicSolution:
+    alpha: np.ndarray            # (2,) eq. (14), per axis x, y
+    q_target: np.ndarray         # (2,) right-hand side of eq. (11)
+    q_free: np.ndarray           # (2,) v_q.phi(k_c0,0)x0 + q_virt + q_des (the DCM at k_c0 with alpha = 0)
+    q_template: np.ndarray       # (2,) q_template[k_c0] (per axis)
+    lambda_q: float
+    v_q: np.ndarray
+    tau_req: np.ndarray          # (n, 2) eq. (12) (cyclic part: tau_des)
+
+
+def target_dcm(q_u_ce, s_c0, s_ce, lambda_q: float, R_z=None) -> np.ndarray:
+    """Eq. (10): q[k_c0] = (R_z - lambda_q I)^-1 (q_u[k_ce] - s_ce + R_z s_c0)."""
+    R = np.eye(2) if R_z is None else np.asarray(R_z, float)
+    rhs = np.asarray(q_u_ce, float) - np.asarray(s_ce, float) + R @ np.asarray(s_c0, float)
+    return np.linalg.solve(R - lambda_q * np.eye(2), rhs)
+
+
+def solve_cyclic(A, B, x0, tau_des, tau_virt, tau_template, k_c0: int, k_ce: int, s_c0, s_ce,
+                 R_z=None) -> CyclicSolution:
+    """Eqs. (8-14) for both axes. A (n,2,2), B (n,2) of eq. (5) (shared by x and y); x0 (2 axes, 2)
+    rows [x, x_dot] per axis; tau_* (n, 2) per axis; samples [0, k_c0) target, [k_c0, k_ce) cyclic."""
+    dcm = dcm_decomposition(transition(A, k_ce, k_c0))
+    v_q = dcm.v_q
+    c_cyc = divergent_row_weights(A, B, v_q, k_ce, k_c0)              # eq. (9) weights, cyclic gait
+    q_u_ce = c_cyc[k_c0:k_ce] @ tau_des[k_c0:k_ce]                     # (2,)
+    q_target = target_dcm(q_u_ce, s_c0, s_ce, dcm.lambda_q, R_z)       # eq. (10)
+    c_tgt = divergent_row_weights(A, B, v_q, k_c0, 0)[:k_c0]           # eq. (13) weights, target gait
+    gq = v_q @ transition(A, k_c0, 0)                                  # v_q^T phi(k_c0, 0)
+    q_x0 = np.array([gq @ np.asarray(x0[0], float), gq @ np.asarray(x0[1], float)])
+    q_virt = c_tgt @ tau_virt[:k_c0]
+    q_des = c_tgt @ tau_des[:k_c0]
+    q_tmpl = c_tgt @ tau_template[:k_c0]
+    q_free = q_x0 + q_virt + q_des
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = np.where(np.abs(q_tmpl) > 1e-12, (q_target - q_free) / q_tmpl, 0.0)   # eq. (14)
+    tau_req = tau_des.copy()
+    tau_req[:k_c0] = tau_virt[:k_c0] + tau_des[:k_c0] + alpha * tau_template[:k_c0]  # eq. (12)
+    return CyclicSolution(alpha=alpha, q_target=q_target, q_free=q_free, q_template=q_tmpl,
+                          lambda_q=dcm.lambda_q, v_q=v_q, tau_req=tau_req)
+
+
+def zmp_torque(p_xy, mass_kg: float, g_mps2: float, z_dd) -> np.ndarray:
+    """tau = -m (g + z_dd) p: eq. (3) generalised to a varying height (zero in flight)."""
+    return -mass_kg * (g_mps2 + np.asarray(z_dd, float))[:, None] * np.asarray(p_xy, float)
+
+
+def template_torque(contact, z_dd, mass_kg: float, g_mps2: float, k_c0: int) -> np.ndarray:
+    """tau_template (n, 2): the torque of a 1 m ZMP shift wherever the target gait touches the
+    ground (Fig. 7's shape choice: the modification is spread over the target gait's support)."""
+    n = len(z_dd)
+    w = np.zeros(n)
+    w[:k_c0] = (np.asarray(contact[:k_c0]) > 0).astype(float)
+    col = -mass_kg * (g_mps2 + np.asarray(z_dd, float)) * w
+    return np.stack([col, col], axis=1)

@@ -1,0 +1,220 @@
+"""The parallel walk/run/hop planner as a gait (seed 001, Sections IV-V; DESIGN.md §9).
+
+:class:`ModePlanner` implements nao_gait_nodes.gait_api.GaitGenerator, so the batch runner, the
+scenario runner and the gait node use it like any gait (registered as ``mode_planner`` through
+the ``nao_gait_nodes.gaits`` entry point of this package). Every 20 ms cycle:
+
+1. from the state manager's prediction (CoM x, y, z and velocities at this start) and the
+   stabilizer's virtual torque, build one PlannerInput;
+2. evaluate walk, run and hop on it (parallel.py: worker processes, or serially);
+3. rank them (ranking.py, eqs. 22-23) and commit the winner's timing, next footstep and mode;
+4. return the winner's trajectory as a Plan: CoM with its height, ground ZMP, DCM, soles, support
+   (+1 left, -1 right, 0 double) and ``flight`` (1 where no foot touches: support "none").
+
+The cycle's ranking is in :attr:`ModePlanner.last_ranking`; mode changes are appended to
+:attr:`ModePlanner.events` ("t=...: walk -> run").
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from nao_gait_nodes.footsteps import swing_pose
+from nao_gait_nodes.gait_api import Plan, RobotState, standing_plan
+
+from .config import load_config
+from .modes import CONTACT_DOUBLE, CONTACT_NONE, Step
+from .parallel import make_evaluator
+from .planner import ModeResult, PlannerInput
+from .ranking import rank
+
+
+class ModePlanner:
+    """GaitGenerator of the Honda parallel mode planner; see the module docstring."""
+
+    name = "mode_planner"
+
+    def __init__(self, config: Optional[dict] = None):
+        self.cfg = load_config(config)
+        c = self.cfg
+        self.modes = list(c["modes"]) if c["mode_switching"] else [c["fixed_mode"]]
+        self._config = config
+        self._evaluator = None
+        self.events: List[str] = []
+        self.last_ranking: Optional[dict] = None
+        self.history: List[dict] = []
+        self._cmd = np.zeros(2)
+
+    # ------------------------------------------------------------------ GaitGenerator
+    def reset(self, state: RobotState, l_sole, r_sole) -> None:
+        c = self.cfg
+        self.l0, self.r0 = np.asarray(l_sole, float), np.asarray(r_sole, float)
+        self.ground_z = 0.5 * (self.l0[2] + self.r0[2])
+        self.t_first = float(state.t_s) + float(c["start_delay_s"])
+        self.current: Optional[Step] = None
+        self.com_xy0 = 0.5 * (self.l0[:2] + self.r0[:2]) + np.array([float(c["zmp_offset_x_m"]), 0.0])
+        self._last: Optional[ModeResult] = None
+        self.selected = self.modes[0]
+        self.events = []
+        self.history = []
+        if self._evaluator is None:
+            self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]))
+
+    def set_command(self, vx: float, vy: float, wz: float) -> None:
+        """Walk command; the turn wz is not planned (this planner keeps the heading: R_z = I)."""
+        c = self.cfg
+        v = np.array([vx, vy], dtype=float)
+        if not np.all(np.isfinite(v)) or not math.isfinite(wz):
+            raise ValueError(f"command must be finite, got {(vx, vy, wz)}")
+        self._cmd = np.clip(v, [-c["max_vx_mps"], -c["max_vy_mps"]], [c["max_vx_mps"], c["max_vy_mps"]])
+
+    def close(self) -> None:
+        if self._evaluator is not None:
+            self._evaluator.close()
+            self._evaluator = None
+
+    # ------------------------------------------------------------------ the cycle
+    def _start_state(self, t: float, state: RobotState):
+        pred = state.predicted
+        if pred is not None:
+            com, vel = np.asarray(pred["com"], float), np.asarray(pred["com_vel"], float)
+            virt = np.asarray(pred.get("virt_acc", np.zeros(2)), float)
+            return com, vel, virt
+        if self._last is not None:                      # own last plan at t (no prediction yet)
+            i = int(np.clip(np.searchsorted(self._last.t, t) , 0, len(self._last.t) - 1))
+            com = self._last.com[i].copy(); com[2] += self.ground_z
+            return com, self._last.com_vel[i].copy(), np.zeros(2)
+        return (np.array([*self.com_xy0, self.ground_z + float(self.cfg["z0_m"])]), np.zeros(3), np.zeros(2))
+
+    def _advance(self, t: float) -> None:
+        c = self.cfg
+        zoff = np.array([float(c["zmp_offset_x_m"]), 0.0])
+        if self.current is None:
+            self.current = Step(side=-1, pose=self.r0[:2].copy(), t_start=self.t_first,
+                                T=float(c["step_duration_s"]), mode=self.modes[0], zmp_from=self.com_xy0.copy())
+            self.swing_from = self.l0[:2].copy()
+            self.T_next = float(c["step_duration_s"])
+            self.f_next = None
+            self.next_side = None
+            self.next_mode = self.current.mode
+        while t >= self.current.t_end - 1e-9:
+            cur = self.current
+            alternates = self.cfg["mode"][cur.mode]["flight_s"] == 0 or cur.mode != "hop"
+            if self.f_next is None or self.next_side is None:   # no plan committed: nominal
+                half = 0.5 * float(c["foot_spacing_y_m"])
+                side = -cur.side if alternates else cur.side
+                frame = cur.pose - np.array([0.0, cur.side * half]) + self._cmd * cur.T
+                self.f_next, self.next_side = frame + np.array([0.0, side * half]), side
+            if self.next_side == -cur.side:
+                self.swing_from = cur.pose.copy()
+            else:                                             # hop: the lifted foot is carried along
+                self.swing_from = self.swing_from + (self.f_next - cur.pose)
+            self.current = Step(side=self.next_side, pose=np.asarray(self.f_next, float).copy(),
+                                t_start=cur.t_end, T=self.T_next, mode=self.next_mode,
+                                zmp_from=cur.pose + zoff)
+            self.f_next, self.next_side = None, None
+            self.T_next = float(c["step_duration_s"])
+
+    def plan(self, t_s: float, state: RobotState) -> Plan:
+        c = self.cfg
+        t = float(t_s)
+        com, vel, virt = self._start_state(t, state)
+        if t < self.t_first - 1e-9:
+            return standing_plan(t, float(c["plan_horizon_s"]), float(c["sample_dt_s"]), com[:2],
+                                 float(c["z0_m"]), self.l0, self.r0)
+        self._advance(t)
+        cur = self.current
+        z = float(com[2] - self.ground_z)
+        period = int(min(max((t - cur.t_start) / cur.T, 0.0), 0.999999) * int(c["step_periods"]))
+        m = self._mass()
+        inp = PlannerInput(t_now=t, x0=np.array([[com[0], vel[0]], [com[1], vel[1]]]), z=z, z_dot=float(vel[2]),
+                           tau_virt=m * z * virt, current=cur, other_pose=self.swing_from.copy(),
+                           v_des=self._cmd.copy(), period=period, T_next=self.T_next,
+                           f_next=None if self.f_next is None else np.asarray(self.f_next).copy())
+        results = self._evaluator.evaluate(inp)
+        costs = {k: (r.e_stability, r.e_energy) for k, r in results.items()}
+        prev = self.selected
+        best, e = rank(costs, self.modes, float(c["w1"]), float(c["w2"]), float(c["stability_eps"]),
+                       current=prev, switch_margin=float(c["switch_margin"]))
+        win = results[best]
+        self.last_ranking = {"t_s": t, "selected": best,
+                             "modes": {k: {"stability": costs[k][0], "energy": costs[k][1], "total": e[k]}
+                                       for k in costs}}
+        self.history.append({"t_s": t, "selected": best, "step_mode": win.steps[0].mode,
+                             "period": period, **{f"e_{k}": e[k] for k in e},
+                             "T0": win.steps[0].T, "f1": win.steps[1].pose.copy(), "side": cur.side})
+        if best != prev:
+            self.events.append(f"t={t:.3f}: planner mode {prev} -> {best}")
+        self.selected = best
+        # commit: this step's duration and mode, the next landing, its duration and mode
+        self.current = Step(side=cur.side, pose=cur.pose, t_start=cur.t_start, T=win.steps[0].T,
+                            mode=win.steps[0].mode, zmp_from=cur.zmp_from)
+        self.f_next, self.next_side = win.steps[1].pose.copy(), win.steps[1].side
+        self.T_next, self.next_mode = win.steps[1].T, win.steps[1].mode
+        self._last = win
+        return self._to_plan(win)
+
+    def _mass(self) -> float:
+        ev = self._evaluator
+        ctx = getattr(ev, "ctx", None)
+        if ctx is not None:
+            return ctx.mass_kg
+        from .config import model_mass_kg
+        return float(self.cfg["mass_kg"]) if self.cfg["mass_kg"] is not None else model_mass_kg()
+
+    # ------------------------------------------------------------------ Plan
+    def _feet(self, res: ModeResult, t: float):
+        """Sole poses (x, y, z) and support at time t from the winner's steps."""
+        c = self.cfg
+        gz = self.ground_z
+        steps = res.steps
+        i = 0
+        while i < len(steps) - 1 and t >= steps[i].t_end - 1e-9:
+            i += 1
+        s = steps[i]
+        lim = c["mode"][s.mode]
+        tau = t - s.t_start
+        # the swinging foot lifts from the previous support (walk/run); after a hop it is the held foot
+        swing_from = steps[i - 1].pose if i > 0 and steps[i - 1].side != s.side else self.swing_from
+        sup = np.array([*s.pose, gz, 0.0])
+        land = steps[i + 1] if i + 1 < len(steps) else s
+        fl = float(lim["flight_s"])
+        flight = fl > 0 and tau >= s.T - fl - 1e-9
+        h = float(c["swing_height_m"])
+        if land.side != s.side:             # walk / run: the other foot swings to the next support
+            if fl > 0:
+                ph = tau / s.T
+            else:
+                T_ds = float(lim["double_support_ratio"]) * s.T
+                ph = (tau - T_ds) / (s.T - T_ds)
+            swing = swing_pose(np.array([*swing_from, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph, h)
+            if flight:                       # the take-off foot leaves the ground too
+                sup[2] += float(c["flight_foot_lift_m"]) * math.sin(math.pi * (tau - (s.T - fl)) / fl)
+            feet = {s.side: sup, -s.side: swing}
+            double = fl == 0 and tau < float(lim["double_support_ratio"]) * s.T
+        else:                                # hop: the support foot jumps to its next place
+            if flight:
+                ph = (tau - (s.T - fl)) / fl
+                sup = swing_pose(np.array([*s.pose, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph,
+                                 float(c["flight_foot_lift_m"]))
+            held = np.array([*(swing_from + (s.pose - steps[0].pose)), gz + h, 0.0])
+            feet = {s.side: sup, -s.side: held}
+            double = False
+        support = 0.0 if double else float(s.side)
+        return feet[1], feet[-1], support, flight
+
+    def _to_plan(self, res: ModeResult) -> Plan:
+        n = len(res.t)
+        L = np.empty((n, 4)); R = np.empty((n, 4)); sup = np.empty(n); flight = np.zeros(n)
+        for k, tk in enumerate(res.t):
+            l, r, s, f = self._feet(res, float(tk))
+            L[k], R[k], sup[k], flight[k] = l, r, s, float(f)
+        L[:, 3], R[:, 3] = self.l0[3], self.r0[3]
+        com = res.com.copy()
+        com[:, 2] += self.ground_z
+        zmp = np.where(np.isnan(res.zmp), res.com[:, :2], res.zmp)    # flight: no ZMP, the CoM's ground point
+        return Plan(t_s=res.t, com=com, zmp=zmp, dcm=res.dcm, l_sole=L, r_sole=R, support=sup,
+                    torso_pitch=res.theta[:, 0], com_vel=res.com_vel, zmp_ref=res.zmp_des,
+                    ankle_offset=np.zeros((n, 2)), flight=flight)

@@ -1,0 +1,265 @@
+"""One 20 ms planning cycle of one locomotion mode (seed 001, Fig. 6, the generalized gait
+planner): from the predicted state and the virtual torque, build the mode's timeline (modes.py),
+solve the cyclic-gait criterion (cyclic_gait.py, eqs. 8-14), limit the torque and hand the rest
+to the flywheel (torque_limits.py, eqs. 15-18), modify timing then footsteps
+(step_modification.py, eqs. 19-21), and return the trajectory and costs for the ranking
+(ranking.py, eqs. 22-23).
+
+:func:`evaluate_mode` is a pure function of (PlannerInput, mode, PlannerContext): the serial and
+the parallel evaluation (parallel.py) call it with the same arguments and get identical results.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional
+
+import numpy as np
+import yaml
+
+from .config import load_config, model_mass_kg
+from .cyclic_gait import solve_cyclic, template_torque, zmp_torque
+from .ltvip import discretize
+from .modes import (CONTACT_NONE, Step, build_timeline, footstep_box, mode_limits, nominal_steps,
+                    with_poses)
+from .ranking import energy_cost
+from .step_modification import descend
+from .torque_limits import Flywheel, friction_limit, limit_support, upper_body_pitch_inertia
+
+
+@dataclass
+class PlannerContext:
+    """What does not change between cycles (built once per process)."""
+    cfg: dict
+    mass_kg: float
+    sole: dict
+    limits: dict
+    flywheel: Flywheel
+
+    @classmethod
+    def build(cls, config: Optional[dict] = None) -> "PlannerContext":
+        cfg = load_config(config)
+        from nao_sim_bridge.model import PARAMS_YAML
+        with open(PARAMS_YAML) as f:
+            sole = yaml.safe_load(f)["sole"]
+        m = float(cfg["mass_kg"]) if cfg["mass_kg"] is not None else model_mass_kg()
+        I = cfg["flywheel_inertia_kgm2"]
+        I = float(I) if I is not None else upper_body_pitch_inertia()
+        fw = Flywheel(I, float(cfg["flywheel_max_torque_Nm"]), float(cfg["flywheel_max_angle_rad"]),
+                      tuple(bool(a) for a in cfg["flywheel_axes"]))
+        limits = {name: mode_limits(cfg, name) for name in cfg["mode"]}
+        return cls(cfg=cfg, mass_kg=m, sole=sole, limits=limits, flywheel=fw)
+
+
+@dataclass
+class PlannerInput:
+    """The state a cycle plans from (identical for every mode)."""
+    t_now: float
+    x0: np.ndarray              # (2, 2): per axis [position, velocity] of the CoM (the prediction)
+    z: float                    # CoM height [m] and its rate
+    z_dot: float
+    tau_virt: np.ndarray        # (2,) the stabilizer's virtual torque [N m]
+    current: Step               # the step running at t_now (its mode = the executing one)
+    other_pose: np.ndarray      # (2,) the non-supporting foot at t_now
+    v_des: np.ndarray           # (2,) walk command [m/s]
+    period: int                 # step period of t_now in the current step (Section V-C)
+    T_next: float               # the next step's planned duration (kept between cycles)
+    f_next: Optional[np.ndarray] = None   # the current swing's planned landing (kept between cycles)
+
+
+@dataclass
+class ModeResult:
+    mode: str
+    e_stability: float
+    e_energy: float
+    steps: List[Step]
+    alpha: np.ndarray
+    n_evaluations: int
+    modified: Dict[str, bool] = field(default_factory=dict)
+    # trajectory over the plan horizon (samples of sample_dt_s from t_now)
+    t: Optional[np.ndarray] = None
+    com: Optional[np.ndarray] = None        # (h, 3)
+    com_vel: Optional[np.ndarray] = None    # (h, 3)
+    zmp: Optional[np.ndarray] = None        # (h, 2) ground ZMP (NaN in flight)
+    zmp_des: Optional[np.ndarray] = None
+    dcm: Optional[np.ndarray] = None        # (h, 2)
+    theta: Optional[np.ndarray] = None      # (h, 2) flywheel angle (x-axis torque -> torso pitch)
+    contact: Optional[np.ndarray] = None
+    z_dd: Optional[np.ndarray] = None
+    friction_limited: int = 0
+
+
+def _mode_sequence(inp: PlannerInput, mode: str, cfg: dict) -> List[str]:
+    """Section V-C: the current step becomes ``mode`` only before the jump period; later the
+    executing mode finishes the step and ``mode`` starts at the next one."""
+    cur = inp.current.mode
+    first = mode if (inp.period < int(cfg["jump_until_period"]) and cur != mode
+                     and not _in_flight(inp, cfg)) else cur
+    return [first, mode, mode, mode, mode]
+
+
+def _in_flight(inp: PlannerInput, cfg: dict) -> bool:
+    fl = float(cfg["mode"][inp.current.mode]["flight_s"])
+    return fl > 0 and inp.t_now >= inp.current.t_end - fl - 1e-9
+
+
+class _Problem:
+    """The cost of eq. (19) for one mode as a function of the modification variables."""
+
+    def __init__(self, inp: PlannerInput, mode: str, ctx: PlannerContext):
+        self.inp, self.mode, self.ctx = inp, mode, ctx
+        cfg = ctx.cfg
+        self.dt = float(cfg["sample_dt_s"])
+        seq = _mode_sequence(inp, mode, cfg)
+        first = Step(side=inp.current.side, pose=np.asarray(inp.current.pose, float),
+                     t_start=inp.current.t_start, T=inp.current.T, mode=seq[0],
+                     zmp_from=np.asarray(inp.current.zmp_from, float))
+        Tn = [first.T, inp.T_next] + [float(cfg["step_duration_s"])] * 3
+        self.nominal = nominal_steps(first, 5, inp.v_des, seq, ctx.limits, cfg, Tn)
+        if inp.f_next is not None and self.nominal[1].side == -first.side:
+            self.nominal = with_poses(self.nominal, {1: inp.f_next}, {}, cfg)
+        self.base_steps = self.nominal
+        tau_v = np.asarray(inp.tau_virt, float) if cfg["use_virtual_torque"] else np.zeros(2)
+        self.tau_virt_vec = tau_v
+        self.n_virt = max(1, int(round(float(cfg["planner_dt_s"]) / self.dt)))
+
+    def cost_and_parts(self, steps: List[Step], approx: bool = False):
+        ctx, cfg, inp = self.ctx, self.ctx.cfg, self.inp
+        g, m = float(cfg["g_mps2"]), ctx.mass_kg
+        z0 = float(cfg["z0_m"])
+        tl = build_timeline(steps[:4], ctx.limits, inp.t_now, inp.z, inp.z_dot, cfg, ctx.sole, inp.other_pose)
+        n = len(tl.t)
+        k_c0, k_ce = int(tl.k_start[2]), int(tl.k_start[4])
+        if approx:               # the LTI pendulum of [8]: constant height, always in contact
+            z = np.full(n, z0)
+            z_dd = np.zeros(n)
+            contact = np.maximum(tl.contact, 1)
+            lo, hi = tl.box_lo.copy(), tl.box_hi.copy()
+            air = tl.contact == CONTACT_NONE
+            if np.any(air):      # flight samples: the landing foot's box (next step's support)
+                idx = np.nonzero(air)[0]
+                nxt = np.minimum(idx + 1, n - 1)
+                for j in idx[::-1]:
+                    lo[j], hi[j] = lo[min(j + 1, n - 1)], hi[min(j + 1, n - 1)]
+                lo[np.isnan(lo)] = -np.inf
+                hi[np.isnan(hi)] = np.inf
+        else:
+            z, z_dd, contact, lo, hi = tl.z, tl.z_dd, tl.contact, tl.box_lo, tl.box_hi
+        A, B = discretize(z, z_dd, m, self.dt, g)
+        tau_des = zmp_torque(tl.p_des, m, g, z_dd)
+        tau_virt = np.zeros((n, 2))
+        tau_virt[:min(self.n_virt, k_c0)] = self.tau_virt_vec
+        tmpl = template_torque(contact, z_dd, m, g, k_c0)
+        s_c0, s_ce = steps[2].pose, steps[4].pose
+        sol = solve_cyclic(A, B, inp.x0, tau_des, tau_virt, tmpl, k_c0, k_ce, s_c0, s_ce)
+        tau_gr, p_gr = limit_support(sol.tau_req, z_dd, lo, hi, contact, m, g)
+        tau_w, theta = ctx.flywheel.distribute(sol.tau_req - tau_gr, self.dt)
+        err = sol.tau_req - tau_gr - tau_w
+        J = 0.5 * float(np.sum(err * err)) * self.dt        # eq. (19) summed over the horizon [N^2 m^2 s]
+        return J, dict(tl=tl, A=A, B=B, sol=sol, tau_gr=tau_gr, p_gr=p_gr, tau_w=tau_w, theta=theta,
+                       z=z, z_dd=z_dd, k_c0=k_c0)
+
+    def J(self, steps, approx=False) -> float:
+        try:
+            return self.cost_and_parts(steps, approx)[0]
+        except (ValueError, np.linalg.LinAlgError):
+            return math.inf
+
+
+def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
+                  modify_timing: Optional[bool] = None, modify_footsteps: Optional[bool] = None) -> ModeResult:
+    """Plan ``mode`` from ``inp``: timing first, then footsteps (eqs. 19-21), then the trajectory."""
+    cfg = ctx.cfg
+    mc = cfg["modification"]
+    do_T = cfg["modify_timing"] if modify_timing is None else modify_timing
+    do_f = cfg["modify_footsteps"] if modify_footsteps is None else modify_footsteps
+    pb = _Problem(inp, mode, ctx)
+    steps = pb.base_steps
+    J = pb.J(steps)
+    n_eval = 1
+    modified = {"timing": False, "footsteps": False}
+    lims = ctx.limits
+    # --- 1) step durations T_0 (if still allowed in this step period) and T_1
+    if do_T and J > 0:
+        idx = [1] if inp.period >= int(cfg["modify_timing_until_period"]) else [0, 1]
+        if _in_flight(inp, cfg):
+            idx = [1]
+        lo, hi = [], []
+        for i in idx:
+            lim = lims[steps[i].mode]
+            lo_i = lim.step_T_min_s
+            if i == 0:   # cannot end before now (plus one sample and the flight)
+                lo_i = max(lo_i, inp.t_now - steps[0].t_start + pb.dt + lim.flight_s)
+            lo.append(lo_i)
+            hi.append(max(lim.step_T_max_s, lo_i))
+        base = steps
+
+        def at_T(v):
+            return with_poses(base, {}, {i: float(T) for i, T in zip(idx, v)}, cfg)
+        v0 = np.array([steps[i].T for i in idx])
+        v, J2, ne = descend(lambda v: pb.J(at_T(v)), lambda v: pb.J(at_T(v), approx=True), v0,
+                            np.array(lo), np.array(hi), [float(mc["dT_s"])] * len(idx),
+                            [float(mc["step_T_s"])] * len(idx), int(mc["iterations"]), int(mc["backtracks"]))
+        n_eval += ne
+        if J2 < J:
+            steps, J, modified["timing"] = at_T(v), J2, True
+    # --- 2) footsteps f_1 (while the current swing may still change) and f_2
+    if do_f and J > 0:
+        idx = [2] if (inp.period >= int(cfg["modify_footstep_until_period"]) or _in_flight(inp, cfg)) else [1, 2]
+        lo, hi = [], []
+        for i in idx:
+            lim = lims[steps[i - 1].mode]
+            blo, bhi = footstep_box(steps[i - 1], pb.nominal[i].pose if i == 1 else
+                                    pb.nominal[i].pose + (steps[1].pose - pb.nominal[1].pose),
+                                    steps[i].side, lim)
+            lo += list(blo)
+            hi += list(bhi)
+        base = steps
+
+        def at_f(v):
+            return with_poses(base, {i: v[2 * j:2 * j + 2] for j, i in enumerate(idx)}, {}, cfg)
+        v0 = np.concatenate([steps[i].pose for i in idx])
+        df = float(mc["df_m"])
+        v, J2, ne = descend(lambda v: pb.J(at_f(v)), lambda v: pb.J(at_f(v), approx=True), v0,
+                            np.array(lo), np.array(hi), [df] * len(v0), [float(mc["step_f_m"])] * len(v0),
+                            int(mc["iterations"]), int(mc["backtracks"]))
+        n_eval += ne
+        if J2 < J:
+            steps, J, modified["footsteps"] = at_f(v), J2, True
+    J, parts = pb.cost_and_parts(steps)
+    res = ModeResult(mode=mode, e_stability=J, e_energy=energy_cost(parts["z_dd"], parts["k_c0"]),
+                     steps=steps, alpha=parts["sol"].alpha, n_evaluations=n_eval, modified=modified)
+    _trajectory(res, pb, parts)
+    return res
+
+
+def _trajectory(res: ModeResult, pb: _Problem, parts: dict) -> None:
+    """Forward-simulate eq. (5) over the plan horizon with tau_ground + tau_wheel (friction-limited)."""
+    cfg, ctx, inp = pb.ctx.cfg, pb.ctx, pb.inp
+    g, m, mu = float(cfg["g_mps2"]), ctx.mass_kg, float(cfg["friction_mu"])
+    tl = parts["tl"]
+    h = min(len(tl.t), max(2, int(round(float(cfg["plan_horizon_s"]) / pb.dt)) + 1))
+    A, B = parts["A"], parts["B"]
+    tau = parts["tau_gr"] + parts["tau_w"]
+    x = np.zeros((h, 2, 2))
+    x[0] = inp.x0
+    n_fric = 0
+    for k in range(h - 1):
+        for a in range(2):
+            u = friction_limit(tau[k, a], x[k, a, 0], tl.z[k], tl.z_dd[k], m, g, mu)
+            if abs(u - tau[k, a]) > 1e-9:
+                n_fric += 1
+            x[k + 1, a] = A[k] @ x[k, a] + B[k] * u
+    z = tl.z[:h]
+    zd = np.concatenate([[inp.z_dot], inp.z_dot + np.cumsum(tl.z_dd[:h - 1] * pb.dt)])
+    res.t = tl.t[:h]
+    res.com = np.column_stack([x[:, 0, 0], x[:, 1, 0], z])
+    res.com_vel = np.column_stack([x[:, 0, 1], x[:, 1, 1], zd])
+    res.zmp = parts["p_gr"][:h]
+    res.zmp_des = tl.p_des[:h]
+    w = np.sqrt(np.maximum((g + tl.z_dd[:h]) / z, 1e-9))
+    res.dcm = res.com[:, :2] + res.com_vel[:, :2] / w[:, None]
+    res.theta = parts["theta"][:h]
+    res.contact = tl.contact[:h]
+    res.z_dd = tl.z_dd[:h]
+    res.friction_limited = n_fric

@@ -1,0 +1,98 @@
+"""Torque limits and the flywheel (seed 001, Section IV-C, eqs. 15-18, Fig. 8).
+
+eq. (15)  tau_ground = Limit(tau_req): the ZMP p = -tau/(m (g + z_dd)) saturated to the support
+          polygon (a world box per sample), zero torque in flight (no contact); the friction
+          limit |x_dd| <= mu (g + z_dd) is checked on the forward simulation (:func:`friction_limit`).
+eq. (16-18) the residual tau_req - tau_ground goes to a flywheel, theta_dd = I^-1 (tau_req -
+          tau_ground), within its torque and angle limits; "our robot does not have joints at the
+          position of COG ... we approximate the angle of the hip joints to the flywheel": here the
+          upper body (torso, head, arms) pitching about the hip; its inertia is read from the MJCF.
+What the flywheel cannot take is the residual error tau_err of eq. (19).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_UPPER_BODY = ("torso", "neck", "head", "l_shoulder", "l_bicep", "l_elbow", "l_forearm", "l_wrist",
+               "l_hand", "r_shoulder", "r_bicep", "r_elbow", "r_forearm", "r_wrist", "r_hand")
+
+
+def upper_body_pitch_inertia(keyframe: str = "standing") -> float:
+    """I_wheel [kg m^2]: the upper body's (torso, head, arms) inertia about the hip pitch axis
+    (the line through both hip joints, y), from the MuJoCo model at ``keyframe``: sum of each
+    body's own inertia about y plus m d^2 (parallel axes, d in the x-z plane)."""
+    import mujoco
+    from nao_sim_bridge.model import MODEL_XML
+    model = mujoco.MjModel.from_xml_path(str(MODEL_XML))
+    data = mujoco.MjData(model)
+    kid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+    if kid >= 0:
+        mujoco.mj_resetDataKeyframe(model, data, kid)
+    mujoco.mj_forward(model, data)
+    hips = [data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b)] for b in ("l_hip", "r_hip")]
+    axis_pt = 0.5 * (hips[0] + hips[1])
+    I = 0.0
+    for name in _UPPER_BODY:
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if b < 0:
+            raise ValueError(f"MJCF has no body {name!r} (upper body of the flywheel)")
+        R = data.ximat[b].reshape(3, 3)
+        Iw = R @ np.diag(model.body_inertia[b]) @ R.T          # world-frame inertia about the body CoM
+        d = data.xipos[b] - axis_pt
+        I += Iw[1, 1] + model.body_mass[b] * (d[0] ** 2 + d[2] ** 2)
+    return float(I)
+
+
+def limit_support(tau_req, z_dd, box_lo, box_hi, contact, mass_kg: float, g_mps2: float):
+    """Eq. (15) with the support polygon: (tau_ground (n, 2), ZMP (n, 2); NaN in flight)."""
+    f = mass_kg * (g_mps2 + np.asarray(z_dd, float))
+    air = np.asarray(contact) == 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = -np.asarray(tau_req, float) / np.where(air, 1.0, f)[:, None]
+    p = np.clip(p, box_lo, box_hi)
+    p[air] = np.nan
+    tau = -f[:, None] * p
+    tau[air] = 0.0
+    return tau, p
+
+
+@dataclass
+class Flywheel:
+    """Eqs. (16-18) per axis (x: torque along x <- torso pitch; y: roll)."""
+    inertia_kgm2: float
+    max_torque_Nm: float
+    max_angle_rad: float
+    axes: tuple = (True, False)
+
+    def distribute(self, tau_residual, dt_s: float):
+        """(tau_wheel (n, 2), theta (n, 2) [rad]): tau_wheel = clip(residual) (eq. 17), integrated
+        theta_dd = -tau_wheel / I (eq. 18; a forward CoM torque needs the trunk pitched back);
+        from the first sample where |theta| would pass its limit the wheel stops taking torque."""
+        r = np.asarray(tau_residual, float)
+        tw = np.clip(r, -self.max_torque_Nm, self.max_torque_Nm)
+        for a, on in enumerate(self.axes):
+            if not on or self.inertia_kgm2 <= 0:
+                tw[:, a] = 0.0
+        th_dd = -tw / self.inertia_kgm2 if self.inertia_kgm2 > 0 else np.zeros_like(tw)
+        th_d = np.cumsum(th_dd * dt_s, axis=0)
+        th = np.cumsum(th_d * dt_s, axis=0)
+        for a in range(2):
+            over = np.nonzero(np.abs(th[:, a]) > self.max_angle_rad)[0]
+            if len(over):
+                tw[over[0]:, a] = 0.0
+                th_dd[over[0]:, a] = 0.0
+        th_d = np.cumsum(th_dd * dt_s, axis=0)
+        th = np.cumsum(th_d * dt_s, axis=0)
+        return tw, th
+
+
+def friction_limit(tau, x, z, z_dd, mass_kg: float, g_mps2: float, mu: float):
+    """Limit_fric of eq. (15) on one sample per axis: the horizontal CoM acceleration
+    x_dd = w^2 x + tau/(m z) kept within mu (g + z_dd) (Coulomb); returns the limited tau."""
+    w2 = max((g_mps2 + z_dd) / z, 0.0)
+    amax = mu * max(g_mps2 + z_dd, 0.0)
+    acc = w2 * x + tau / (mass_kg * z)
+    acc_l = min(max(acc, -amax), amax)
+    return (acc_l - w2 * x) * mass_kg * z
