@@ -39,6 +39,8 @@ class ModePlanner:
     def __init__(self, config: Optional[dict] = None):
         self.cfg = load_config(config)
         c = self.cfg
+        if c["start_from"] not in ("predicted", "plan"):
+            raise ValueError(f"start_from must be 'predicted' or 'plan', got {c['start_from']!r}")
         self.modes = list(c["modes"]) if c["mode_switching"] else [c["fixed_mode"]]
         self._config = config
         self._evaluator = None
@@ -77,7 +79,7 @@ class ModePlanner:
 
     # ------------------------------------------------------------------ the cycle
     def _start_state(self, t: float, state: RobotState):
-        pred = state.predicted
+        pred = state.predicted if self.cfg["start_from"] == "predicted" else None
         if pred is not None:
             com, vel = np.asarray(pred["com"], float), np.asarray(pred["com_vel"], float)
             virt = np.asarray(pred.get("virt_acc", np.zeros(2)), float)
@@ -92,8 +94,11 @@ class ModePlanner:
         c = self.cfg
         zoff = np.array([float(c["zmp_offset_x_m"]), 0.0])
         if self.current is None:
+            # the first step: a longer double support shifts the weight from the centre onto the
+            # right foot (from the centre the DCM would run off the foot within one 0.3 s step)
             self.current = Step(side=-1, pose=self.r0[:2].copy(), t_start=self.t_first,
-                                T=float(c["step_duration_s"]), mode=self.modes[0], zmp_from=self.com_xy0.copy())
+                                T=float(c["first_step_duration_s"]), mode="walk", zmp_from=self.com_xy0.copy(),
+                                ds_ratio=float(c["first_step_double_support_ratio"]))
             self.swing_from = self.l0[:2].copy()
             self.T_next = float(c["step_duration_s"])
             self.f_next = None
@@ -132,7 +137,8 @@ class ModePlanner:
         inp = PlannerInput(t_now=t, x0=np.array([[com[0], vel[0]], [com[1], vel[1]]]), z=z, z_dot=float(vel[2]),
                            tau_virt=m * z * virt, current=cur, other_pose=self.swing_from.copy(),
                            v_des=self._cmd.copy(), period=period, T_next=self.T_next,
-                           f_next=None if self.f_next is None else np.asarray(self.f_next).copy())
+                           f_next=None if self.f_next is None else np.asarray(self.f_next).copy(),
+                           theta0=self._theta_at(t, 0), theta_d0=self._theta_at(t, 1))
         results = self._evaluator.evaluate(inp)
         costs = {k: (r.e_stability, r.e_energy) for k, r in results.items()}
         prev = self.selected
@@ -150,11 +156,19 @@ class ModePlanner:
         self.selected = best
         # commit: this step's duration and mode, the next landing, its duration and mode
         self.current = Step(side=cur.side, pose=cur.pose, t_start=cur.t_start, T=win.steps[0].T,
-                            mode=win.steps[0].mode, zmp_from=cur.zmp_from)
+                            mode=win.steps[0].mode, zmp_from=cur.zmp_from, ds_ratio=cur.ds_ratio)
         self.f_next, self.next_side = win.steps[1].pose.copy(), win.steps[1].side
         self.T_next, self.next_mode = win.steps[1].T, win.steps[1].mode
         self._last = win
         return self._to_plan(win)
+
+    def _theta_at(self, t: float, which: int) -> np.ndarray:
+        """The flywheel angle (which=0) or rate (1) of the last plan at t (zeros before the first)."""
+        if self._last is None:
+            return np.zeros(2)
+        arr = self._last.theta if which == 0 else self._last.theta_d
+        i = int(np.clip(np.searchsorted(self._last.t, t - 1e-9), 0, len(self._last.t) - 1))
+        return np.asarray(arr[i], float).copy()
 
     def _mass(self) -> float:
         ev = self._evaluator

@@ -72,6 +72,7 @@ class Step:
     T: float
     mode: str
     zmp_from: np.ndarray
+    ds_ratio: Optional[float] = None     # walking double-support ratio of this step (None: the mode's)
 
     @property
     def t_end(self) -> float:
@@ -169,8 +170,9 @@ def build_timeline(steps: Sequence[Step], limits: dict, t_now: float, z_now: flo
         # ZMP and support polygon
         target = s.pose + zoff
         blo, bhi = foot_box(s.pose, s.side, sole, margin)
-        if lim.name == "walk" and lim.double_support_ratio > 0:
-            T_ds = lim.double_support_ratio * s.T
+        r_ds = lim.double_support_ratio if s.ds_ratio is None else s.ds_ratio
+        if lim.name == "walk" and r_ds > 0:
+            T_ds = r_ds * s.T
             ds = tau < T_ds
             a = np.clip(tau / T_ds, 0.0, 1.0)[:, None]
             p[ka:kb] = s.zmp_from + a * (target - s.zmp_from)

@@ -65,6 +65,8 @@ class PlannerInput:
     period: int                 # step period of t_now in the current step (Section V-C)
     T_next: float               # the next step's planned duration (kept between cycles)
     f_next: Optional[np.ndarray] = None   # the current swing's planned landing (kept between cycles)
+    theta0: np.ndarray = field(default_factory=lambda: np.zeros(2))     # flywheel angle [rad] and rate now
+    theta_d0: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
 
 @dataclass
@@ -84,6 +86,7 @@ class ModeResult:
     zmp_des: Optional[np.ndarray] = None
     dcm: Optional[np.ndarray] = None        # (h, 2)
     theta: Optional[np.ndarray] = None      # (h, 2) flywheel angle (x-axis torque -> torso pitch)
+    theta_d: Optional[np.ndarray] = None
     contact: Optional[np.ndarray] = None
     z_dd: Optional[np.ndarray] = None
     friction_limited: int = 0
@@ -113,7 +116,7 @@ class _Problem:
         seq = _mode_sequence(inp, mode, cfg)
         first = Step(side=inp.current.side, pose=np.asarray(inp.current.pose, float),
                      t_start=inp.current.t_start, T=inp.current.T, mode=seq[0],
-                     zmp_from=np.asarray(inp.current.zmp_from, float))
+                     zmp_from=np.asarray(inp.current.zmp_from, float), ds_ratio=inp.current.ds_ratio)
         Tn = [first.T, inp.T_next] + [float(cfg["step_duration_s"])] * 3
         self.nominal = nominal_steps(first, 5, inp.v_des, seq, ctx.limits, cfg, Tn)
         if inp.f_next is not None and self.nominal[1].side == -first.side:
@@ -153,10 +156,10 @@ class _Problem:
         s_c0, s_ce = steps[2].pose, steps[4].pose
         sol = solve_cyclic(A, B, inp.x0, tau_des, tau_virt, tmpl, k_c0, k_ce, s_c0, s_ce)
         tau_gr, p_gr = limit_support(sol.tau_req, z_dd, lo, hi, contact, m, g)
-        tau_w, theta = ctx.flywheel.distribute(sol.tau_req - tau_gr, self.dt)
+        tau_w, theta, theta_d = ctx.flywheel.distribute(sol.tau_req - tau_gr, self.dt, inp.theta0, inp.theta_d0)
         err = sol.tau_req - tau_gr - tau_w
         J = 0.5 * float(np.sum(err * err)) * self.dt        # eq. (19) summed over the horizon [N^2 m^2 s]
-        return J, dict(tl=tl, A=A, B=B, sol=sol, tau_gr=tau_gr, p_gr=p_gr, tau_w=tau_w, theta=theta,
+        return J, dict(tl=tl, A=A, B=B, sol=sol, tau_gr=tau_gr, p_gr=p_gr, tau_w=tau_w, theta=theta, theta_d=theta_d,
                        z=z, z_dd=z_dd, k_c0=k_c0)
 
     def J(self, steps, approx=False) -> float:
@@ -180,7 +183,8 @@ def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
     modified = {"timing": False, "footsteps": False}
     lims = ctx.limits
     # --- 1) step durations T_0 (if still allowed in this step period) and T_1
-    if do_T and J > 0:
+    eps = float(cfg["stability_eps"])
+    if do_T and J > eps:
         idx = [1] if inp.period >= int(cfg["modify_timing_until_period"]) else [0, 1]
         if _in_flight(inp, cfg):
             idx = [1]
@@ -204,7 +208,7 @@ def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
         if J2 < J:
             steps, J, modified["timing"] = at_T(v), J2, True
     # --- 2) footsteps f_1 (while the current swing may still change) and f_2
-    if do_f and J > 0:
+    if do_f and J > eps:
         idx = [2] if (inp.period >= int(cfg["modify_footstep_until_period"]) or _in_flight(inp, cfg)) else [1, 2]
         lo, hi = [], []
         for i in idx:
@@ -259,7 +263,8 @@ def _trajectory(res: ModeResult, pb: _Problem, parts: dict) -> None:
     res.zmp_des = tl.p_des[:h]
     w = np.sqrt(np.maximum((g + tl.z_dd[:h]) / z, 1e-9))
     res.dcm = res.com[:, :2] + res.com_vel[:, :2] / w[:, None]
-    res.theta = parts["theta"][:h]
+    res.theta = np.vstack([inp.theta0, parts["theta"][:h - 1]])     # sample k = state at t_k
+    res.theta_d = np.vstack([inp.theta_d0, parts["theta_d"][:h - 1]])
     res.contact = tl.contact[:h]
     res.z_dd = tl.z_dd[:h]
     res.friction_limited = n_fric

@@ -66,26 +66,38 @@ class Flywheel:
     max_angle_rad: float
     axes: tuple = (True, False)
 
-    def distribute(self, tau_residual, dt_s: float):
-        """(tau_wheel (n, 2), theta (n, 2) [rad]): tau_wheel = clip(residual) (eq. 17), integrated
-        theta_dd = -tau_wheel / I (eq. 18; a forward CoM torque needs the trunk pitched back);
-        from the first sample where |theta| would pass its limit the wheel stops taking torque."""
+    def distribute(self, tau_residual, dt_s: float, theta0=(0.0, 0.0), theta_d0=(0.0, 0.0)):
+        """(tau_wheel (n, 2), theta (n, 2), theta_dot (n, 2)): eq. (17) tau_wheel = the residual
+        clipped to the wheel's torque, eq. (18) theta_dd = -tau_wheel / I (a forward CoM torque
+        needs the trunk pitched back), integrated from (theta0, theta_d0). The angle limit holds:
+        a torque is taken only while the wheel can still stop inside +-max_angle at full torque;
+        otherwise it brakes at full torque (that braking torque is itself part of the error)."""
         r = np.asarray(tau_residual, float)
-        tw = np.clip(r, -self.max_torque_Nm, self.max_torque_Nm)
-        for a, on in enumerate(self.axes):
-            if not on or self.inertia_kgm2 <= 0:
-                tw[:, a] = 0.0
-        th_dd = -tw / self.inertia_kgm2 if self.inertia_kgm2 > 0 else np.zeros_like(tw)
-        th_d = np.cumsum(th_dd * dt_s, axis=0)
-        th = np.cumsum(th_d * dt_s, axis=0)
-        for a in range(2):
-            over = np.nonzero(np.abs(th[:, a]) > self.max_angle_rad)[0]
-            if len(over):
-                tw[over[0]:, a] = 0.0
-                th_dd[over[0]:, a] = 0.0
-        th_d = np.cumsum(th_dd * dt_s, axis=0)
-        th = np.cumsum(th_d * dt_s, axis=0)
-        return tw, th
+        n = len(r)
+        tw = np.zeros((n, 2)); th = np.zeros((n, 2)); thd = np.zeros((n, 2))
+        I, tmax, amax = self.inertia_kgm2, self.max_torque_Nm, self.max_angle_rad
+        if I <= 0 or tmax <= 0:
+            return tw, th, thd
+        a = tmax / I
+        for ax in range(2):
+            if not self.axes[ax]:
+                continue
+            q, qd = float(theta0[ax]), float(theta_d0[ax])
+            col = np.clip(r[:, ax], -tmax, tmax)
+            for k in range(n):
+                u = col[k]
+                qd1 = qd - u / I * dt_s
+                q1 = q + qd1 * dt_s
+                if abs(q1 + qd1 * abs(qd1) / (2 * a)) > amax:
+                    u = tmax * (1.0 if qd > 0 else -1.0) if qd != 0 else 0.0    # brake
+                    qd1 = qd - u / I * dt_s
+                    if qd != 0 and np.sign(qd1) != np.sign(qd):                # stop, do not reverse
+                        u, qd1 = qd * I / dt_s, 0.0
+                    q1 = q + qd1 * dt_s
+                tw[k, ax] = u
+                q, qd = q1, qd1
+                th[k, ax], thd[k, ax] = q, qd
+        return tw, th, thd
 
 
 def friction_limit(tau, x, z, z_dd, mass_kg: float, g_mps2: float, mu: float):

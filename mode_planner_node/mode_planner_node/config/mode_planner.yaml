@@ -14,6 +14,8 @@ z0_m: 0.26                   # nominal CoM height above the ground (NAO standing
 step_duration_s: 0.3         # T (nao_gait_nodes footsteps.yaml: 0.3 s walks on this model)
 double_support_ratio: 0.2    # walking: T_ds / T (footsteps.yaml)
 foot_spacing_y_m: 0.10       # |v_offset,L - v_offset,R| = distance between the hip joints (2 * HipOffsetY)
+first_step_duration_s: 0.6   # ASSUMPTION: the first step shifts the weight onto the right foot in a long
+first_step_double_support_ratio: 0.5   # double support (the paper starts from walking; we start standing)
 start_delay_s: 0.3           # standing before the first step (footsteps.yaml)
 max_vx_mps: 0.25             # ASSUMPTION: command clamp (footsteps.yaml max_step_x 0.08 m / 0.3 s)
 max_vy_mps: 0.12
@@ -55,7 +57,8 @@ w1: 1.0
 w2: 0.01                     # ASSUMPTION: weight of e_energy = sum |z_dd[k]| (samples of sample_dt_s)
 switch_margin: 0.2           # damping of the Hop/Run oscillation (Fig. 11c): keep the current mode unless the
                              # best other is lower by this fraction of its cost (0 = the paper's plain argmin)
-stability_eps: 1.0e-6        # e_stability below this counts as 0 (stable: ties broken by e, then energy)
+stability_eps: 1.0e-4          # ASSUMPTION: e_stability below this counts as 0 (stable; no modification, ties broken
+                             # by energy): ~1 mm of ZMP outside the polygon for 70 ms [N^2 m^2 s]
 
 # --- the modes (Section V-A): CoM height acceleration, foot trajectory and limits per mode ---
 modes: [walk, run, hop]
@@ -98,4 +101,7 @@ fixed_mode: walk             # the mode used when mode_switching is false
 
 use_virtual_torque: true     # apply the stabilizer's mean virtual torque tau_virt = m z virt_acc over the
                              # first planner period of the target gait (eq. 12); ASSUMPTION: held one period
+# where each cycle starts: predicted = the state manager's prediction (Honda §II: desired model plus the
+# stabilizer's correction, so a push reaches the planner); plan = the own last plan at t (open loop)
+start_from: predicted
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)

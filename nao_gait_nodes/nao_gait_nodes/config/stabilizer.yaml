@@ -64,4 +64,4 @@ per_gait:
   # at 15 cm/s commanded, but sideward it then drifts backwards).
   walk2014: {}
   # mode_planner (mode_planner_node): as zmp_preview, whose CoM/ZMP references it resembles most
-  mode_planner: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
+  mode_planner: {axis_gain_scale: [1.0, 1.0], swing_tilt_compensation: false}

@@ -1,0 +1,214 @@
+"""Cores of the Honda parallel mode planner (seed 001, eqs. 4-23) against their equations."""
+import math
+
+import numpy as np
+import pytest
+
+from mode_planner_node import ltvip
+from mode_planner_node.config import load_config
+from mode_planner_node.cyclic_gait import solve_cyclic, target_dcm, template_torque, zmp_torque
+from mode_planner_node.modes import Step, build_timeline, mode_limits, nominal_steps, two_piece_height
+from mode_planner_node.ranking import energy_cost, rank, total_cost
+from mode_planner_node.step_modification import approximated_gradient, descend
+from mode_planner_node.torque_limits import Flywheel, friction_limit, limit_support, upper_body_pitch_inertia
+
+G, Z0, M, DT = 9.81, 0.26, 5.36, 0.01
+
+
+def test_ltvip_constant_height_matches_lip_closed_form():
+    n = 50
+    A, B = ltvip.discretize(np.full(n, Z0), np.zeros(n), M, DT, G)
+    x = ltvip.propagate(A, B, [0.01, 0.05], np.zeros(n))
+    xc, vc = ltvip.lip_closed_form(0.01, 0.05, DT * np.arange(n + 1), Z0, G)
+    np.testing.assert_allclose(x[:, 0], xc, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(x[:, 1], vc, rtol=1e-12, atol=1e-15)
+    # a constant torque = a constant ZMP p = -tau/(m g) (eq. 3)
+    p = 0.03
+    x = ltvip.propagate(A, B, [0.01, 0.0], np.full(n, -M * G * p))
+    xc, _ = ltvip.lip_closed_form(0.01, 0.0, DT * np.arange(n + 1), Z0, G, p=p)
+    np.testing.assert_allclose(x[:, 0], xc, rtol=1e-10)
+
+
+def test_ltvip_time_varying_height_matches_fine_integration():
+    n = 30
+    t = DT * np.arange(n)
+    z = Z0 + 0.01 * np.sin(2 * math.pi * t / 0.3)
+    zdd = -0.01 * (2 * math.pi / 0.3) ** 2 * np.sin(2 * math.pi * t / 0.3)
+    A, B = ltvip.discretize(z, zdd, M, DT, G)
+    x = ltvip.propagate(A, B, [0.0, 0.1], np.full(n, 0.2))
+    # RK4 with w^2, 1/(m z) held per sample (the zero-order hold eq. 5 assumes), 100 sub-steps
+    s = np.array([0.0, 0.1])
+    for k in range(n):
+        w2, b = (G + zdd[k]) / z[k], 0.2 / (M * z[k])
+        f = lambda y: np.array([y[1], w2 * y[0] + b])
+        h = DT / 100
+        for _ in range(100):
+            k1 = f(s); k2 = f(s + h / 2 * k1); k3 = f(s + h / 2 * k2); k4 = f(s + h * k3)
+            s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(x[-1], s, rtol=1e-9)
+
+
+def test_flight_is_ballistic():
+    A, B = ltvip.discretize(np.full(5, Z0), np.full(5, -G), M, DT, G)
+    np.testing.assert_allclose(A[0], [[1, DT], [0, 1]])
+    x = ltvip.propagate(A, B, [0.0, 0.3], np.zeros(5))
+    np.testing.assert_allclose(x[-1], [0.3 * 5 * DT, 0.3])
+
+
+def test_dcm_of_constant_height_is_lip_dcm():
+    K = 40
+    A, _ = ltvip.discretize(np.full(K, Z0), np.zeros(K), M, DT, G)
+    d = ltvip.dcm_decomposition(ltvip.transition(A, K, 0))
+    w = math.sqrt(G / Z0)
+    assert d.lambda_q == pytest.approx(math.exp(w * K * DT), rel=1e-12)
+    assert d.lambda_p == pytest.approx(math.exp(-w * K * DT), rel=1e-12)
+    np.testing.assert_allclose(d.v_q, [1.0, 1.0 / w], rtol=1e-12)
+    # eq. (7): Gamma^-1 phi Gamma = diag(lambda_p, lambda_q)
+    phi = ltvip.transition(A, K, 0)
+    D = np.linalg.inv(d.gamma) @ phi @ d.gamma
+    np.testing.assert_allclose(D, np.diag([d.lambda_p, d.lambda_q]), atol=1e-9 * d.lambda_q)
+
+
+def test_divergent_weights_reproduce_eq9():
+    n = 25
+    rng = np.random.default_rng(0)
+    z = Z0 + 0.005 * rng.standard_normal(n)
+    A, B = ltvip.discretize(z, rng.standard_normal(n), M, DT, G)
+    u = rng.standard_normal(n)
+    v = np.array([1.0, 0.3])
+    c = ltvip.divergent_row_weights(A, B, v, n)
+    direct = sum(v @ ltvip.transition(A, n, i + 1) @ B[i] * u[i] for i in range(n))
+    assert c @ u == pytest.approx(direct, rel=1e-12)
+
+
+def test_target_dcm_eq10_closes_the_cycle():
+    lam, qu = 3.0, np.array([0.02, -0.01])
+    s0, se = np.array([0.0, 0.05]), np.array([0.1, 0.05])
+    q0 = target_dcm(qu, s0, se, lam)
+    np.testing.assert_allclose(lam * q0 + qu - se, q0 - s0, atol=1e-15)
+
+
+def _walk_case(T=0.3, n_steps=5, first_side=-1, v=(0.0, 0.0)):
+    cfg = load_config()
+    lims = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    first = Step(side=first_side, pose=np.array([0.0, -0.05]), t_start=0.0, T=T, mode="walk",
+                 zmp_from=np.array([0.02, 0.0]))
+    steps = nominal_steps(first, n_steps, v, ["walk"] * n_steps, lims, cfg, [T] * n_steps)
+    return cfg, lims, steps
+
+
+def test_alpha_eq14_reaches_target_dcm_and_cyclic_gait_repeats():
+    cfg, lims, steps = _walk_case()
+    tl = build_timeline(steps[:4], lims, 0.0, Z0, 0.0, cfg, {"heel_x": -0.055, "toe_x": 0.1, "inner_y": -0.039, "outer_y": 0.052},
+                        np.array([0.0, 0.05]))
+    A, B = ltvip.discretize(tl.z, tl.z_dd, M, DT, G)
+    tau_des = zmp_torque(tl.p_des, M, G, tl.z_dd)
+    k_c0, k_ce = int(tl.k_start[2]), int(tl.k_start[4])
+    tmpl = template_torque(tl.contact, tl.z_dd, M, G, k_c0)
+    x0 = np.array([[0.03, 0.1], [0.0, 0.2]])          # a pushed state
+    sol = solve_cyclic(A, B, x0, tau_des, np.zeros_like(tau_des), tmpl, k_c0, k_ce, steps[2].pose, steps[4].pose)
+    # simulate eq. (5) with tau_req: the DCM at k_c0 equals the target DCM (eq. 11), per axis
+    for a in range(2):
+        x = ltvip.propagate(A, B, x0[a], sol.tau_req[:, a])
+        assert sol.v_q @ x[k_c0] == pytest.approx(sol.q_target[a], abs=1e-9)
+        # and the cyclic gait ends relatively equal: q[k_ce] - s_ce = q[k_c0] - s_c0 (eq. 10)
+        assert sol.v_q @ x[k_ce] - steps[4].pose[a] == pytest.approx(sol.v_q @ x[k_c0] - steps[2].pose[a], abs=1e-9)
+
+
+def test_timeline_heights_per_mode():
+    cfg = load_config()
+    lims = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.055, "toe_x": 0.1, "inner_y": -0.039, "outer_y": 0.052}
+    for mode in ("walk", "run", "hop"):
+        first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.0, T=0.3, mode=mode, zmp_from=np.zeros(2))
+        steps = nominal_steps(first, 4, (0, 0), [mode] * 4, lims, cfg, [0.3] * 4)
+        tl = build_timeline(steps, lims, 0.0, Z0, 0.0, cfg, sole, np.array([0.0, 0.05]))
+        if mode == "walk":
+            assert np.all(tl.z_dd == 0) and np.all(tl.z == Z0)
+            assert set(tl.contact) == {1, 2}
+        else:
+            n_fl = int(round(lims[mode].flight_s / DT))
+            assert np.sum(tl.contact == 0) == 4 * n_fl
+            assert np.all(tl.z_dd[tl.contact == 0] == -G)
+            # each support part returns to z0 with the take-off speed g T_f / 2
+            assert tl.z_end == pytest.approx(Z0, abs=1e-12)     # ballistic flight lands at the take-off height
+            assert tl.v_end == pytest.approx(-0.5 * G * n_fl * DT, rel=1e-9)
+        sides = [s.side for s in steps]
+        assert sides == ([-1, -1, -1, -1] if mode == "hop" else [-1, 1, -1, 1])
+
+
+def test_two_piece_height_exact():
+    a1, a2 = two_piece_height(0.25, -0.1, 0.26, 0.2, 0.2)
+    h = 0.1
+    v = -0.1 + a1 * h
+    z = 0.25 - 0.1 * h + 0.5 * a1 * h * h
+    z += v * h + 0.5 * a2 * h * h
+    v += a2 * h
+    assert (z, v) == (pytest.approx(0.26), pytest.approx(0.2))
+
+
+def test_support_limit_and_flight_zero_torque_eq15():
+    tau_req = np.array([[-M * G * 0.5, 0.0], [-M * G * 0.01, M * G * 0.01], [5.0, 5.0]])
+    lo = np.array([[-0.05, -0.04], [-0.05, -0.04], [np.nan, np.nan]])
+    hi = np.array([[0.1, 0.05], [0.1, 0.05], [np.nan, np.nan]])
+    tau, p = limit_support(tau_req, np.array([0.0, 0.0, -G]), lo, hi, np.array([1, 1, 0]), M, G)
+    assert p[0, 0] == pytest.approx(0.1)                 # saturated at the toe
+    np.testing.assert_allclose(tau[1], tau_req[1])       # inside: unchanged
+    np.testing.assert_allclose(tau[2], 0.0)              # flight: no ground torque
+    assert np.all(np.isnan(p[2]))
+
+
+def test_flywheel_eqs16_18():
+    fw = Flywheel(0.09, 1.0, 0.1, (True, False))
+    r = np.zeros((40, 2)); r[:5] = [0.5, 0.5]
+    tw, th, _ = fw.distribute(r, DT)
+    np.testing.assert_allclose(tw[:5, 0], 0.5)
+    assert np.all(tw[:, 1] == 0)                          # lateral wheel off
+    # theta_dd = -tau / I (eq. 18), integrated
+    assert th[4, 0] == pytest.approx(-0.5 / 0.09 * DT * DT * (1 + 2 + 3 + 4 + 5), rel=1e-12)
+    big = np.full((200, 2), 1.0)
+    tw, th, thd = fw.distribute(big, DT)
+    assert np.max(np.abs(th[:, 0])) <= 0.1 + 1e-12         # the angle limit holds (braking included)
+    assert np.any(tw[:, 0] < 0)                           # it had to brake
+    assert thd[-1, 0] == 0.0 and tw[-1, 0] == 0.0         # parked at the limit, taking no torque
+
+
+def test_friction_limit():
+    u = friction_limit(100.0, 0.0, Z0, 0.0, M, G, 1.0)
+    assert u / (M * Z0) == pytest.approx(G)
+    assert friction_limit(1.0, 0.0, Z0, 0.0, M, G, 1.0) == 1.0
+    assert friction_limit(1.0, 0.0, Z0, -G, M, G, 1.0) == 0.0
+
+
+def test_torso_inertia_from_model_is_plausible():
+    I = upper_body_pitch_inertia()
+    # upper body ~2.9 kg of the 5.36, CoM ~0.15-0.2 m above the hips: m d^2 ~ 0.06-0.12
+    assert 0.04 < I < 0.15
+
+
+def test_approximated_gradient_eq20_and_descent():
+    Jq = lambda v: float(np.sum((v - np.array([0.3, -0.2])) ** 2))
+    g = approximated_gradient(Jq, np.zeros(2), [1e-4, 1e-4])
+    np.testing.assert_allclose(g, [0.6, -0.4], atol=1e-3)
+    v, J, _ = descend(Jq, Jq, np.zeros(2), [-1, -1], [1, 1], [1e-4] * 2, [0.2, 0.2], 30, 5)
+    assert J < 1e-3
+    v, J, _ = descend(Jq, Jq, np.zeros(2), [-1, -0.1], [1, 1], [1e-4] * 2, [0.2, 0.2], 30, 5)
+    assert v[1] >= -0.1                                   # stays in the box (Fig. 5 limits)
+
+
+def test_energy_and_weighted_product_eq22_23():
+    assert energy_cost([1.0, -2.0, 3.0, 5.0], 2) == 6.0
+    assert total_cost(2.0, 10.0, 1.5, 0.1) == pytest.approx(1.5 * 2.0 * (0.1 * 10 + 1))
+    # all stable: the least energy wins (walk), whatever e is
+    sel, e = rank({"walk": (0.0, 0.0), "run": (0.0, 100.0), "hop": (0.0, 90.0)}, ["walk", "run", "hop"], 1, 0.01, 1e-9)
+    assert sel == "walk" and e["run"] == 0.0
+    # stability first: a stable run beats an unstable walk
+    sel, _ = rank({"walk": (1.0, 0.0), "run": (0.0, 100.0), "hop": (0.5, 90.0)}, ["walk", "run", "hop"], 1, 0.01, 1e-9)
+    assert sel == "run"
+    # switching margin keeps the running mode when the other is not clearly better
+    sel, _ = rank({"walk": (1.0, 0.0), "run": (0.95, 0.0), "hop": (2.0, 0.0)}, ["walk", "run", "hop"], 1, 0.0, 1e-9,
+                  current="walk", switch_margin=0.2)
+    assert sel == "walk"
+    sel, _ = rank({"walk": (1.0, 0.0), "run": (0.5, 0.0), "hop": (2.0, 0.0)}, ["walk", "run", "hop"], 1, 0.0, 1e-9,
+                  current="walk", switch_margin=0.2)
+    assert sel == "run"
