@@ -1,0 +1,109 @@
+"""The mode planner as a gait: registry lookup, Plan with flight through codec / state manager /
+stabilizer, serial and parallel evaluation identical."""
+import numpy as np
+import pytest
+
+from nao_gait_nodes import trajectory_codec as tc
+from nao_gait_nodes.gait_api import Plan, Reference, RobotState
+from nao_gait_nodes.gaits import make_gait, registered_gaits
+from nao_gait_nodes.state_manager import StateManager
+
+
+def _state(t=0.0):
+    z = np.zeros(26)
+    return RobotState(t, z, z, np.zeros(8), np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def test_registry_finds_mode_planner_by_entry_point():
+    assert registered_gaits()["mode_planner"] == ("mode_planner_node.mode_planner", "ModePlanner")
+    g = make_gait("mode_planner", {"parallel": False})
+    assert g.name == "mode_planner"
+    with pytest.raises(ValueError, match="unknown gait"):
+        make_gait("no_such_gait")
+
+
+def test_stepping_on_the_spot_open_loop_is_stable_and_ranked_walk():
+    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan"})
+    g.reset(_state(), np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0]))
+    g.set_command(0.0, 0.0, 0.0)
+    sup = []
+    for k in range(60):
+        p = g.plan(0.02 * k, _state(0.02 * k))
+        sup.append(p.support[0])
+    assert set(sup) >= {-1.0, 0.0, 1.0}                  # steps with both feet
+    assert g.last_ranking["selected"] == "walk"
+    assert g.last_ranking["modes"]["walk"]["stability"] <= g.cfg["stability_eps"]
+    assert g.events == []                                  # undisturbed: never leaves walking
+
+
+def _plan_with_flight():
+    n = 4
+    t = np.arange(n) * 0.01
+    com = np.tile([0.0, 0.0, 0.26], (n, 1))
+    sole = np.zeros((n, 4))
+    return Plan(t_s=t, com=com, zmp=com[:, :2], dcm=com[:, :2], l_sole=sole, r_sole=sole,
+                support=np.array([1.0, 1.0, 1.0, -1.0]), flight=np.array([0.0, 1.0, 1.0, 0.0]))
+
+
+def test_flight_survives_codec_and_state_manager():
+    p = _plan_with_flight()
+    q = tc.plan_from_msg(tc.plan_to_msg(p, 0.0))
+    np.testing.assert_array_equal(q.flight, p.flight)
+    # an old plan (no flight) decodes with flight None: backward compatible
+    p.flight = None
+    assert tc.plan_from_msg(tc.plan_to_msg(p, 0.0)).flight is None
+    sm = StateManager({"dt_s": 0.005, "planner_dt_s": 0.02})
+    sm.set_plan(_plan_with_flight(), 0.0)
+    assert [sm.reference(t).flight for t in (0.0, 0.012, 0.025, 0.03)] == [False, True, True, False]
+    refs = tc.references_from_msg(tc.references_to_msg([sm.reference(0.015)], 0.0))
+    assert refs[0].flight is True
+
+
+def test_stabilizer_no_ground_torque_in_flight():
+    from nao_gait_nodes.stabilizer import Stabilizer
+    from nao_sim_bridge.sim import NaoSim
+    sim = NaoSim()
+    sim.reset("standing")
+    sim.step(40)                                      # settle: the FSR read the feet's load
+    frame = sim.sensor_frame()
+    assert frame.fsr[:4].sum() > 0.05 * 5.36 * 9.81 and frame.fsr[4:].sum() > 0.05 * 5.36 * 9.81
+    st = Stabilizer({"gait": "mode_planner"})
+    st.reset(frame, sim.keyframe_positions("standing"))
+    l, r = np.array(sim.sole_pose("left")), np.array(sim.sole_pose("right"))
+    import dataclasses
+    import math
+    # torso pitched forward 3 deg: an inclination error, so a stabilizing torque is wanted
+    frame = dataclasses.replace(frame, torso_quat=np.array([math.cos(0.025), 0.0, math.sin(0.025), 0.0]))
+    com = np.array([*(0.5 * (l[:2] + r[:2])), 0.26])
+    ref = Reference(t_s=0.0, com=com, com_vel=np.zeros(3), zmp=0.5 * (l[:2] + r[:2]), l_sole=l, r_sole=r,
+                    support=1.0, flight=True)
+    st.set_reference(ref)
+    st.update(frame)                                  # feet loaded: flight planned but not happening
+    loaded = np.array(st.status["tau_gr"])
+    air = dataclasses.replace(frame, fsr=np.zeros(8))
+    st.update(air)
+    np.testing.assert_array_equal(st.status["tau_gr"], 0.0)
+    np.testing.assert_allclose(st.status["tau_virt"], -np.asarray(st.status["tau_stab"]))
+    assert np.any(loaded != 0.0)
+
+
+def test_parallel_workers_give_the_serial_result():
+    from mode_planner_node.modes import Step
+    from mode_planner_node.parallel import ProcessEvaluator, SerialEvaluator
+    from mode_planner_node.planner import PlannerInput
+    cur = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.9, T=0.3, mode="walk", zmp_from=np.array([0.02, 0.05]))
+    inp = PlannerInput(t_now=0.94, x0=np.array([[0.02, 0.3], [-0.03, 0.1]]), z=0.26, z_dot=0.0,
+                       tau_virt=np.zeros(2), current=cur, other_pose=np.array([0.0, 0.05]),
+                       v_des=np.zeros(2), period=0, T_next=0.3)
+    modes = ["walk", "run", "hop"]
+    rs = SerialEvaluator(modes).evaluate(inp)
+    par = ProcessEvaluator(modes)
+    try:
+        rp = par.evaluate(inp)
+    finally:
+        par.close()
+    assert rs["walk"].e_stability > 0                      # pushed: the descent had work to do
+    for m in modes:
+        assert rp[m].e_stability == rs[m].e_stability
+        np.testing.assert_array_equal(rp[m].com, rs[m].com)
+        assert [s.T for s in rp[m].steps] == [s.T for s in rs[m].steps]
