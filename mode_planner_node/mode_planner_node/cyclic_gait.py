@@ -75,11 +75,14 @@ def zmp_torque(p_xy, mass_kg: float, g_mps2: float, z_dd) -> np.ndarray:
     return -mass_kg * (g_mps2 + np.asarray(z_dd, float))[:, None] * np.asarray(p_xy, float)
 
 
-def template_torque(contact, z_dd, mass_kg: float, g_mps2: float, k_c0: int) -> np.ndarray:
-    """tau_template (n, 2): the torque of a 1 m ZMP shift wherever the target gait touches the
-    ground (Fig. 7's shape choice: the modification is spread over the target gait's support)."""
+def template_torque(contact, z_dd, mass_kg: float, g_mps2: float, k_c0: int,
+                    single_support_weight: float = 1.0) -> np.ndarray:
+    """tau_template (n, 2): the torque of a ZMP shift of 1 m in double support and
+    ``single_support_weight`` m in single support over the target gait, none in flight (Fig. 7's
+    "design of the shape": the modification goes mostly where the support polygon is large)."""
     n = len(z_dd)
     w = np.zeros(n)
-    w[:k_c0] = (np.asarray(contact[:k_c0]) > 0).astype(float)
+    c = np.asarray(contact[:k_c0])
+    w[:k_c0] = np.where(c == 2, 1.0, np.where(c == 1, float(single_support_weight), 0.0))
     col = -mass_kg * (g_mps2 + np.asarray(z_dd, float)) * w
     return np.stack([col, col], axis=1)

@@ -79,16 +79,22 @@ class ModePlanner:
 
     # ------------------------------------------------------------------ the cycle
     def _start_state(self, t: float, state: RobotState):
-        pred = state.predicted if self.cfg["start_from"] == "predicted" else None
-        if pred is not None:
-            com, vel = np.asarray(pred["com"], float), np.asarray(pred["com_vel"], float)
-            virt = np.asarray(pred.get("virt_acc", np.zeros(2)), float)
-            return com, vel, virt
-        if self._last is not None:                      # own last plan at t (no prediction yet)
-            i = int(np.clip(np.searchsorted(self._last.t, t) , 0, len(self._last.t) - 1))
+        """(CoM (3,), CoM velocity (3,), virtual acceleration (2,)) this cycle starts from.
+
+        start_from = predicted: the state manager's prediction (the plan plus the stabilizer's
+        desired-model correction δc, δċ). start_from = plan: the own last plan at t; the
+        stabilizer's virtual torque still enters through eq. (12). Measured on the MuJoCo NAO:
+        with ``predicted`` the stabilizer keeps its δc while the next plan has absorbed it, so it
+        is counted twice every cycle and stepping on the spot diverged laterally within 0.6 s."""
+        pred = state.predicted
+        virt = np.asarray(pred.get("virt_acc", np.zeros(2)), float) if pred is not None else np.zeros(2)
+        if pred is not None and self.cfg["start_from"] == "predicted":
+            return np.asarray(pred["com"], float), np.asarray(pred["com_vel"], float), virt
+        if self._last is not None:                      # own last plan at t
+            i = int(np.clip(np.searchsorted(self._last.t, t - 1e-9), 0, len(self._last.t) - 1))
             com = self._last.com[i].copy(); com[2] += self.ground_z
-            return com, self._last.com_vel[i].copy(), np.zeros(2)
-        return (np.array([*self.com_xy0, self.ground_z + float(self.cfg["z0_m"])]), np.zeros(3), np.zeros(2))
+            return com, self._last.com_vel[i].copy(), virt
+        return (np.array([*self.com_xy0, self.ground_z + float(self.cfg["z0_m"])]), np.zeros(3), virt)
 
     def _advance(self, t: float) -> None:
         c = self.cfg

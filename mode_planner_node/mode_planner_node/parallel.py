@@ -32,10 +32,15 @@ class SerialEvaluator:
 
 
 def _worker(conn, mode: str, config: Optional[dict]) -> None:
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C stops the parent, which ends us
     ctx = PlannerContext.build(config)
     conn.send("ready")
     while True:
-        msg = conn.recv()
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):                  # the parent went away
+            break
         if msg is None:
             break
         inp, flags = msg

@@ -119,10 +119,17 @@ class _Problem:
                      zmp_from=np.asarray(inp.current.zmp_from, float), ds_ratio=inp.current.ds_ratio)
         Tn = [first.T, inp.T_next] + [float(cfg["step_duration_s"])] * 3
         self.nominal = nominal_steps(first, 5, inp.v_des, seq, ctx.limits, cfg, Tn)
-        if inp.f_next is not None and self.nominal[1].side == -first.side:
-            self.nominal = with_poses(self.nominal, {1: inp.f_next}, {}, cfg)
+        # the footstep limits (Fig. 5) are boxes around the *nominal* places; the cycle starts
+        # from the landing committed last cycle (if the landing foot is still the same one)
         self.base_steps = self.nominal
+        if inp.f_next is not None:
+            fn = np.asarray(inp.f_next, float)
+            lo, hi = footstep_box(first, self.nominal[1].pose, self.nominal[1].side, ctx.limits[first.mode])
+            if np.all(fn >= lo - 1e-12) and np.all(fn <= hi + 1e-12):
+                self.base_steps = with_poses(self.nominal, {1: fn}, {}, cfg)
         tau_v = np.asarray(inp.tau_virt, float) if cfg["use_virtual_torque"] else np.zeros(2)
+        dead = np.asarray(cfg["virtual_torque_deadband_Nm"], float)
+        tau_v = np.sign(tau_v) * np.maximum(np.abs(tau_v) - dead, 0.0)
         self.tau_virt_vec = tau_v
         self.n_virt = max(1, int(round(float(cfg["planner_dt_s"]) / self.dt)))
 
@@ -152,7 +159,7 @@ class _Problem:
         tau_des = zmp_torque(tl.p_des, m, g, z_dd)
         tau_virt = np.zeros((n, 2))
         tau_virt[:min(self.n_virt, k_c0)] = self.tau_virt_vec
-        tmpl = template_torque(contact, z_dd, m, g, k_c0)
+        tmpl = template_torque(contact, z_dd, m, g, k_c0, float(cfg["template_single_support_weight"]))
         s_c0, s_ce = steps[2].pose, steps[4].pose
         sol = solve_cyclic(A, B, inp.x0, tau_des, tau_virt, tmpl, k_c0, k_ce, s_c0, s_ce)
         tau_gr, p_gr = limit_support(sol.tau_req, z_dd, lo, hi, contact, m, g)

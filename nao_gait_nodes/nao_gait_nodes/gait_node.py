@@ -41,9 +41,9 @@ def keyframe_soles(keyframe: str):
 
 
 class GaitNode(Node):
-    def __init__(self):
-        super().__init__("gait_planner")
-        p = self.p = declare_from_yaml(self, DEFAULTS)
+    def __init__(self, node_name: str = "gait_planner", defaults: dict | None = None):
+        super().__init__(node_name)
+        p = self.p = declare_from_yaml(self, DEFAULTS if defaults is None else defaults)
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
@@ -119,8 +119,13 @@ class GaitNode(Node):
                 continue
             self.last_plan = tc.plan_to_msg(plan, frame.t_s)
             self.pub_plan.publish(self.last_plan)
+            self.after_plan(frame.t_s)
             self.diag.cycle(time.perf_counter() - t0)
         self.diag.maybe_publish()
+
+
+    def after_plan(self, t_s: float) -> None:
+        """Hook for nodes built on this one (mode_planner_node publishes its ranking here)."""
 
 
 def main(args=None) -> int:

@@ -139,7 +139,10 @@ TOPICS.update({t.name: t for t in (
           STATE_MANAGER_DT_S, "0.5 ms tier's desired-model correction (frame com_correction: "
           "translation dc, velocity dcv, acceleration = virtual acceleration) at each 5 ms boundary"),
     Topic("/locomotion_mode", "std_msgs/msg/String", LATCHED_QOS, PLANNER_DT_S,
-          "selected mode: walk, run or hop (reserved for mode_planner_node: no publisher yet)"),
+          "selected mode: walk, run or hop (mode_planner_node)"),
+    Topic("/planner/mode", "diagnostic_msgs/msg/DiagnosticStatus", SENSOR_QOS, PLANNER_DT_S,
+          "mode planner ranking every cycle: message = selected mode; keys <mode>.stability, "
+          "<mode>.energy, <mode>.total (seed 001 eqs. 19, 22, 23), t_s"),
     Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", COMMAND_QOS, DIAGNOSTICS_DT_S,
           "deadline misses per tier, real-time factor, rejected commands"),
 )})

@@ -34,7 +34,10 @@ flywheel_max_angle_rad: 0.25 # ASSUMPTION: torso pitch excursion kept clear of t
 flywheel_axes: [true, false] # x (sagittal, torso pitch) used; y (lateral) off: the Plan carries no torso roll
 
 # --- cyclic gait criterion and template torque (eqs. 8-14) ---
-template: support_until_cyclic   # tau_template = -m (g + z_dd) * 1 m wherever there is ground contact in the target gait
+# tau_template = -m (g + z_dd) * w: w = 1 m in double support, this in single support, 0 in flight.
+# ASSUMPTION (the paper leaves the shape to the designer): the NAO sole's inner edge is only 2.9 cm
+# from the ankle, so a uniform shift saturates the single-support polygon already in nominal walking
+template_single_support_weight: 0.25
 
 # --- footstep and timing modification (eqs. 19-21), approximated gradient descent ---
 modification:
@@ -102,6 +105,13 @@ fixed_mode: walk             # the mode used when mode_switching is false
 use_virtual_torque: true     # apply the stabilizer's mean virtual torque tau_virt = m z virt_acc over the
                              # first planner period of the target gait (eq. 12); ASSUMPTION: held one period
 # where each cycle starts: predicted = the state manager's prediction (Honda §II: desired model plus the
-# stabilizer's correction, so a push reaches the planner); plan = the own last plan at t (open loop)
-start_from: predicted
+# stabilizer's correction); plan = the own last plan at t, the push reaching the planner as the
+# stabilizer's virtual torque (eq. 12). `predicted` double-counts the stabilizer's correction here
+# (it keeps δc after the plan absorbed it) and diverged within 0.6 s stepping on the spot (measured).
+start_from: plan
+# Only the part of |tau_virt| above this deadband [x, y] enters eq. (12). MEASURED on the MuJoCo NAO
+# stepping on the spot (no push): the lateral stabilizer saturates every step (|tau_virt,y| median
+# 1.3 N m, max 3.7 N m; sagittal 0); fed in whole, that nominal saturation alone made the planner
+# modify every step and fall within 1.2 s. The deadband is an ASSUMPTION set just above those maxima.
+virtual_torque_deadband_Nm: [0.2, 4.0]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)

@@ -1,0 +1,53 @@
+"""The mode planner node in the lockstep graph (bridge + state manager + mode_planner, three
+processes over DDS): it publishes /gait/plan on the gait node's contract (the graph runs through
+without a lockstep timeout), the ranking on /planner/mode every cycle, and the run equals the
+batch run of the same gait bit for bit (the node evaluates the modes in worker processes, the
+batch runner serially)."""
+from __future__ import annotations
+
+import numpy as np
+
+from nao_gait_nodes.batch import run_scenario
+from ros_probe import RosProbe
+from test_graph_walk import STAMP_STEPS, log_file
+
+
+def test_mode_planner_node_in_lockstep_graph(ros_domain, procs, tmp_path):
+    duration = 0.8
+    probe = RosProbe()
+    try:
+        probe.subscribe("/ground_truth/com", depth=5000)
+        probe.subscribe("/planner/mode", depth=500)
+        procs.start(["ros2", "run", "nao_gait_nodes", "state_manager"], stdout=log_file(tmp_path, "sm"))
+        procs.start(["ros2", "run", "mode_planner_node", "mode_planner"], stdout=log_file(tmp_path, "mp"))
+        bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "mode:=lockstep",
+                              "-p", "lockstep_wait_topic:=/gait/reference",
+                              "-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer",
+                              "-p", "controller_gait:=mode_planner", "-p", f"duration_s:={duration}",
+                              "-p", "publish_fast_streams:=false",
+                              "-p", "start_when_subscribed:=/ground_truth/com"],
+                             stdout=log_file(tmp_path, "bridge"))
+        assert probe.spin_until(lambda: bridge.poll() is not None, 90), "graph run hung"
+        probe.spin_for(0.5)
+        out = (tmp_path / "bridge.log").read_text()
+        assert bridge.returncode == 0, out
+        assert "lockstep timeouts 0" in out, out
+        modes = probe.messages["/planner/mode"]
+        g = {round((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) / STAMP_STEPS):
+             np.array([m.point.x, m.point.y, m.point.z]) for m in probe.messages["/ground_truth/com"]}
+    finally:
+        probe.close()
+    # one ranking per planner cycle once stepping starts (t >= start_delay 0.3 s), all three modes
+    assert len(modes) >= 0.8 * (duration - 0.3) / 0.02, f"only {len(modes)} /planner/mode messages"
+    for m in modes:
+        assert m.message in ("walk", "run", "hop")
+        keys = {kv.key for kv in m.values}
+        assert {f"{mode}.{k}" for mode in ("walk", "run", "hop") for k in ("stability", "energy", "total")} <= keys
+    log = run_scenario({"command": [0.0, 0.0, 0.0], "duration_s": duration},
+                       {"gait": "mode_planner", "gait_config": {"parallel": False}, "log_every_n": 1})
+    b = {round(t / 0.0005): c for t, c in zip(log.t, log.com)}
+    common = sorted(set(g) & set(b))
+    assert len(common) >= 0.95 * duration / 0.005
+    diff = max(float(np.abs(g[k] - b[k]).max()) for k in common)
+    assert diff == 0.0, f"graph and batch CoM differ by up to {diff:.3e} m"
+    assert np.ptp([b[k][1] for k in common]) > 2e-3, "the robot did not sway: the comparison would be vacuous"
