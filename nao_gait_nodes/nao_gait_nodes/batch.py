@@ -46,6 +46,11 @@ class WalkLog:
     command: np.ndarray        # (3,)
     wall_s: float = 0.0
     scenario: dict = field(default_factory=dict)
+    #: (n, 2) vertical contact force of the left / right foot [N] (= the foot's FSR sum while no
+    #: cell saturates at 25 N; what the flight test of DESIGN §7 needs below 5 % of m g)
+    foot_force: Optional[np.ndarray] = None
+    #: the gait's per-cycle record if it keeps one (the mode planner's ranking: ``history``)
+    gait_history: Optional[list] = None
 
     @property
     def sim_s(self) -> float:
@@ -111,7 +116,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     every = max(1, int(cfg["log_every_n"]))
     rows = {k: [] for k in ("t", "com", "com_vel", "torso_pos", "torso_rpy", "com_ref", "zmp_ref",
                             "cop", "l_sole", "r_sole", "l_sole_ref", "r_sole_ref", "support", "tau_virt",
-                            "effort", "q_err", "q_cmd")}
+                            "effort", "q_err", "q_cmd", "foot_force")}
     fallen = None
     pred = None
     wall0 = time.perf_counter()
@@ -151,12 +156,18 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["effort"].append(sim.joint_efforts())
             rows["q_err"].append(cmd_out.positions - sim.joint_positions())
             rows["q_cmd"].append(cmd_out.positions)
+            rows["foot_force"].append([sim.foot_wrench("left")[0], sim.foot_wrench("right")[0]])
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
                 if cfg["stop_on_fall"]:
                     break
     arr = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc, **arr)
+    hist = getattr(planner.gait, "history", None)
+    close = getattr(planner.gait, "close", None)
+    if close:
+        close()
+    return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc,
+                   gait_history=list(hist) if hist is not None else None, **arr)
 
 
 def main(argv=None) -> None:

@@ -21,6 +21,9 @@ REJECT_TILT_DEG = 2.0       # ... and tilt below 2 deg ...
 REJECT_HOLD_S = 0.5         # ... for 0.5 s
 SURVIVE_WINDOW_S = 3.0      # survived impulse: no fall within 3 s
 PUSH_DURATION_S = 0.1       # survived impulse: a 0.1 s push
+FLIGHT_LOAD_FRACTION = 0.05  # flight: both feet's FSR sums below 5 % of m g ...
+FLIGHT_MIN_S = 0.02          # ... for at least 20 ms
+G_MPS2 = 9.81
 
 
 def tilt_rad(torso_rpy) -> np.ndarray:
@@ -120,6 +123,31 @@ def disturbance_rejection_time(t, com_vel, torso_rpy, push_end_s: float, command
         else:
             start = None
     return None
+
+
+def flight_phases(t, foot_force, mass_kg: float) -> list:
+    """DESIGN §7 flight: the intervals (t_start, t_end) [s] where both feet's FSR sums
+    (``foot_force`` (n, 2) [N]) are below 5 % of m g for at least 20 ms."""
+    t = np.asarray(t, float)
+    f = np.asarray(foot_force, float)
+    air = np.all(f < FLIGHT_LOAD_FRACTION * mass_kg * G_MPS2, axis=1)
+    out, start = [], None
+    for i in range(len(t)):
+        if air[i] and start is None:
+            start = t[i]
+        if start is not None and (not air[i] or i == len(t) - 1):
+            end = t[i]
+            if end - start >= FLIGHT_MIN_S - 1e-9:
+                out.append((float(start), float(end)))
+            start = None
+    return out
+
+
+def impulse_figures(impulse_Ns: float, mass_kg: float, com_height_m: float) -> dict:
+    """A push impulse as N s, N s/kg and the size-free Δv/√(g z0) (Δv = impulse/m; DESIGN §7/§9)."""
+    dv = impulse_Ns / mass_kg
+    return {"impulse_Ns": impulse_Ns, "impulse_Ns_per_kg": dv,
+            "dv_per_sqrt_gz0": dv / math.sqrt(G_MPS2 * com_height_m)}
 
 
 def survived_impulse(run_push: Callable[[float], object], impulses_Ns: Iterable[float],

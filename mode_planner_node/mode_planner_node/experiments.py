@@ -1,0 +1,192 @@
+"""The push experiments of seed 001 Section VI on the simulated NAO, in batch mode.
+
+    python3 -m mode_planner_node.experiments --out results/mode_planner [--executor local:2]
+
+1. forward push (+x, torso) while stepping on the spot, ending at the end of the 4th step (VI-B);
+2. lateral push (+y, torso, right to left) while walking forward, early and late in a right
+   single support (VI-C, Figs. 11-12);
+
+each for the variants (a) footsteps only, (b) footsteps + timing, (c) + mode switching: the largest
+0.1 s impulse survived (no fall within 3 s, metrics.survived_impulse) in N s, N s/kg and
+Δv/√(g z0) (metrics.impulse_figures). Plus: run and hop forced for 3 s on the spot, measured for
+flight (metrics.flight_phases: both feet below 5 % m g for >= 20 ms) and for the knee/ankle torques
+and speeds they asked of the motors. Runs fan out through nao_gait_nodes.executor.make_executor.
+Writes results.md, results.json and plots (step timeline with the selected mode per cycle and the
+inclination, the capability map).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nao_gait_nodes import metrics
+from nao_gait_nodes.executor import make_executor
+
+from .config import load_config, model_mass_kg
+
+VARIANTS = {
+    "a": {"modify_timing": False, "mode_switching": False},          # footsteps only
+    "b": {"mode_switching": False},                                   # + timing
+    "c": {},                                                          # + mode switching
+}
+VARIANT_NAMES = {"a": "(a) footsteps", "b": "(b) + timing", "c": "(c) + mode switching"}
+
+
+def push_times(cfg: dict) -> dict:
+    """Push start times [s] from the planner's nominal step timeline (config): the first step
+    starts at start_delay and lasts first_step_duration, the others step_duration."""
+    t1 = float(cfg["start_delay_s"]) + float(cfg["first_step_duration_s"])
+    T = float(cfg["step_duration_s"])
+    r = float(cfg["double_support_ratio"])
+    end4 = t1 + 3 * T                                  # end of the 4th step
+    # right single supports are steps 1, 3, 5, ...: step 5 runs [t1 + 3T, t1 + 4T)
+    s5 = t1 + 3 * T
+    ss0, ss1 = s5 + r * T, s5 + T
+    d = metrics.PUSH_DURATION_S
+    return {"forward_on_spot": end4 - d, "lateral_early": ss0 + 0.01, "lateral_late": ss1 - d - 0.01}
+
+
+SCENARIOS = {
+    "forward_on_spot": {"command": [0.0, 0.0, 0.0], "axis": 0},
+    "lateral_early": {"command": [0.05, 0.0, 0.0], "axis": 1},
+    "lateral_late": {"command": [0.05, 0.0, 0.0], "axis": 1},
+}
+
+
+def run_one(task: dict) -> dict:
+    """One batch run (picklable for the executor): task = {scenario, variant, impulse_Ns | mode}."""
+    from nao_gait_nodes.batch import run_scenario
+    gc = {"parallel": False, **VARIANTS[task.get("variant", "c")]}
+    if "fixed_mode" in task:
+        gc.update(mode_switching=False, fixed_mode=task["fixed_mode"])
+    sc = {"command": task["command"], "duration_s": task["duration_s"]}
+    if task.get("impulse_Ns"):
+        f = [0.0, 0.0, 0.0]
+        f[task["axis"]] = task["impulse_Ns"] / metrics.PUSH_DURATION_S
+        sc["push"] = {"t_s": task["push_t_s"], "body": "torso", "force_N": f, "duration_s": metrics.PUSH_DURATION_S}
+    log = run_scenario(sc, {"gait": "mode_planner", "gait_config": gc, "log_every_n": 10})
+    return {"task": task, "fallen": log.fallen, "t": log.t, "torso_rpy": log.torso_rpy, "com": log.com,
+            "foot_force": log.foot_force, "effort": log.effort, "history": log.gait_history,
+            "l_sole": log.l_sole, "r_sole": log.r_sole, "support": log.support, "wall_s": log.wall_s,
+            "scenario": log.scenario}
+
+
+class _Log:            # what metrics.survived_impulse reads
+    def __init__(self, r):
+        self.fallen, self.scenario = r["fallen"], r["scenario"]
+
+
+def sweep_task(args) -> dict:
+    """survived_impulse for one (scenario, variant): impulses in increasing order, stop at a fall."""
+    scen, var, impulses, t_push, mass = args
+    runs = {}
+
+    def run_push(J):
+        r = run_one({"scenario": scen, "variant": var, "impulse_Ns": J, "axis": SCENARIOS[scen]["axis"],
+                     "command": SCENARIOS[scen]["command"], "push_t_s": t_push,
+                     "duration_s": t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
+        runs[J] = r
+        return _Log(r)
+    res = metrics.survived_impulse(run_push, impulses, mass)
+    best = res["impulse_Ns"]
+    keep = runs.get(best) or (runs[min(runs)] if runs else None)
+    return {"scenario": scen, "variant": var, **res, "example": keep,
+            "first_fall": next((runs[J] for J, ok in res["tried"] if not ok), None)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="results/mode_planner", help="output folder (default results/mode_planner)")
+    ap.add_argument("--executor", default="local", help="serial | local[:N] | ray[:ADDRESS] (default local)")
+    ap.add_argument("--impulses", default="0.5,1,1.5,2,2.5,3,3.5,4,5",
+                    help="impulses tried in increasing order [N s] (default 0.5..5)")
+    ap.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma-separated, of " + ",".join(SCENARIOS))
+    ap.add_argument("--variants", default="a,b,c")
+    a = ap.parse_args(argv)
+    cfg = load_config()
+    mass = model_mass_kg()
+    z0 = float(cfg["z0_m"])
+    times = push_times(cfg)
+    impulses = [float(x) for x in a.impulses.split(",")]
+    scens = [s for s in a.scenarios.split(",") if s]
+    bad = [s for s in scens if s not in SCENARIOS]
+    if bad:
+        print(f"unknown scenario(s) {bad}; choose from {list(SCENARIOS)}", file=sys.stderr)
+        return 2
+    variants = [v for v in a.variants.split(",") if v]
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tasks = [(s, v, impulses, times[s], mass) for s in scens for v in variants]
+    flight_tasks = [{"fixed_mode": m, "command": [0.0, 0.0, 0.0], "duration_s": 3.0} for m in ("run", "hop")]
+    t0 = time.time()
+    progress = lambda d, n: print(f"  {d}/{n} done ({time.time() - t0:.0f} s)", flush=True)
+    with make_executor(a.executor) as ex:
+        print(f"{len(tasks)} impulse sweeps + {len(flight_tasks)} flight runs on {ex}", flush=True)
+        sweeps = ex.map(sweep_task, tasks, progress=progress)
+        flights = ex.map(run_one, flight_tasks, progress=progress)
+    report = write_results(out, sweeps, flights, mass, z0, times, impulses)
+    print(report)
+    return 0
+
+
+def _flight_summary(r, mass):
+    ph = metrics.flight_phases(r["t"], r["foot_force"], mass)
+    from nao_sim_bridge.model import MODEL_XML
+    import mujoco
+    from nao_sim_bridge import contract
+    model = mujoco.MjModel.from_xml_path(str(MODEL_XML))
+    lim = {}
+    for j in ("LKneePitch", "LAnklePitch", "RKneePitch", "RAnklePitch"):
+        aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
+        lim[j] = float(model.actuator_forcerange[aid, 1]) if aid >= 0 else float("nan")
+    idx = {j: contract.JOINT_NAMES.index(j) for j in lim}
+    eff = np.asarray(r["effort"])
+    sat = {j: float(np.mean(np.abs(eff[:, i]) >= 0.98 * lim[j])) for j, i in idx.items()}
+    peak = {j: float(np.max(np.abs(eff[:, i]))) for j, i in idx.items()}
+    return {"mode": r["task"]["fixed_mode"], "fallen": r["fallen"], "flights": ph,
+            "n_flights": len(ph), "longest_flight_s": max((b - a for a, b in ph), default=0.0),
+            "min_foot_force_sum_N": float(np.min(np.asarray(r["foot_force"]).sum(axis=1))),
+            "torque_limit_Nm": lim, "peak_torque_Nm": peak, "share_at_limit": sat}
+
+
+def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
+    from . import experiment_plots
+    rows = []
+    table = ["| experiment | variant | survived impulse [N s] | [N s/kg] | Δv/√(g z0) | tried (impulse: survived) |",
+             "|---|---|---|---|---|---|"]
+    for s in sweeps:
+        fig = metrics.impulse_figures(s["impulse_Ns"], mass, z0)
+        tried = ", ".join(f"{J:g}:{'y' if ok else 'n'}" for J, ok in s["tried"])
+        table.append(f"| {s['scenario']} (push at {times[s['scenario']]:.2f} s) | {VARIANT_NAMES[s['variant']]} | "
+                     f"{fig['impulse_Ns']:.2f} | {fig['impulse_Ns_per_kg']:.3f} | {fig['dv_per_sqrt_gz0']:.3f} | {tried} |")
+        modes = sorted({h["selected"] for h in (s["example"] or {}).get("history") or []})
+        rows.append({"scenario": s["scenario"], "variant": s["variant"], **fig, "tried": s["tried"],
+                     "push_t_s": times[s["scenario"]], "modes_selected": modes})
+    fl = [_flight_summary(r, mass) for r in flights]
+    ftab = ["| forced mode (3 s on the spot) | fell at [s] | flights ≥ 20 ms | longest [s] | min Σ foot force [N] | "
+            "peak knee / ankle torque [N m] (limit) | share of samples at the knee limit |", "|---|---|---|---|---|---|---|"]
+    for f in fl:
+        ftab.append(f"| {f['mode']} | {f['fallen'] if f['fallen'] is not None else 'no fall'} | {f['n_flights']} | "
+                    f"{f['longest_flight_s']:.3f} | {f['min_foot_force_sum_N']:.2f} | "
+                    f"{f['peak_torque_Nm']['LKneePitch']:.2f} / {f['peak_torque_Nm']['LAnklePitch']:.2f} "
+                    f"({f['torque_limit_Nm']['LKneePitch']:.2f} / {f['torque_limit_Nm']['LAnklePitch']:.2f}) | "
+                    f"{f['share_at_limit']['LKneePitch']:.2f} |")
+    (out / "results.json").write_text(json.dumps({"mass_kg": mass, "z0_m": z0, "sweeps": rows, "flight": fl,
+                                                  "impulses_tried_Ns": impulses}, indent=1, default=float))
+    experiment_plots.timeline(out / "timeline.png", sweeps, mass)
+    experiment_plots.capability_map(out / "capability_map.png", rows)
+    text = "\n".join(["# Mode planner push experiments (seed 001 Section VI), batch mode", "",
+                      f"NAO model mass {mass:.3f} kg, z0 {z0} m; ASIMO: 28 N s = 0.58 N s/kg forward, "
+                      "10-14 N s lateral.", ""] + table + ["", "Flight (DESIGN §7):", ""] + ftab + [""])
+    (out / "results.md").write_text(text)
+    return text
+
+
+if __name__ == "__main__":
+    sys.exit(main())
