@@ -135,6 +135,15 @@ def main(argv=None) -> int:
     return 0
 
 
+def mode_switches(history) -> dict:
+    """Mode changes of the selected mode over the cycles, and how many of them went between run
+    and hop (the oscillation of seed 001 Fig. 11c)."""
+    sel = [h["selected"] for h in history]
+    ch = [(a, b) for a, b in zip(sel, sel[1:]) if a != b]
+    return {"mode_changes": len(ch), "run_hop_switches": sum(1 for a, b in ch if {a, b} == {"run", "hop"}),
+            "cycles_per_mode": {m: sel.count(m) for m in sorted(set(sel))}}
+
+
 def _flight_summary(r, mass):
     ph = metrics.flight_phases(r["t"], r["foot_force"], mass)
     from nao_sim_bridge.model import MODEL_XML
@@ -158,16 +167,22 @@ def _flight_summary(r, mass):
 def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
     from . import experiment_plots
     rows = []
-    table = ["| experiment | variant | survived impulse [N s] | [N s/kg] | Δv/√(g z0) | tried (impulse: survived) |",
-             "|---|---|---|---|---|---|"]
+    table = ["| experiment | variant | survived impulse [N s] | [N s/kg] | Δv/√(g z0) | tried (impulse: survived) | "
+             "modes selected at the survived impulse (cycles) | mode changes (run<->hop) |",
+             "|---|---|---|---|---|---|---|---|"]
     for s in sweeps:
         fig = metrics.impulse_figures(s["impulse_Ns"], mass, z0)
         tried = ", ".join(f"{J:g}:{'y' if ok else 'n'}" for J, ok in s["tried"])
         table.append(f"| {s['scenario']} (push at {times[s['scenario']]:.2f} s) | {VARIANT_NAMES[s['variant']]} | "
-                     f"{fig['impulse_Ns']:.2f} | {fig['impulse_Ns_per_kg']:.3f} | {fig['dv_per_sqrt_gz0']:.3f} | {tried} |")
-        modes = sorted({h["selected"] for h in (s["example"] or {}).get("history") or []})
+                     f"{fig['impulse_Ns']:.2f} | {fig['impulse_Ns_per_kg']:.3f} | {fig['dv_per_sqrt_gz0']:.3f} | {tried} | "
+                     + "{mc} | {n} ({rh}) |")
+        hist = (s["example"] or {}).get("history") or []
+        modes = sorted({h["selected"] for h in hist})
         rows.append({"scenario": s["scenario"], "variant": s["variant"], **fig, "tried": s["tried"],
-                     "push_t_s": times[s["scenario"]], "modes_selected": modes})
+                     "push_t_s": times[s["scenario"]], "modes_selected": modes, **mode_switches(hist)})
+        sw = rows[-1]
+        table[-1] = table[-1].format(mc=", ".join(f"{m} {n}" for m, n in sw["cycles_per_mode"].items()) or "-",
+                                     n=sw["mode_changes"], rh=sw["run_hop_switches"])
     fl = [_flight_summary(r, mass) for r in flights]
     ftab = ["| forced mode (3 s on the spot) | fell at [s] | flights ≥ 20 ms | longest [s] | min Σ foot force [N] | "
             "peak knee / ankle torque [N m] (limit) | share of samples at the knee limit |", "|---|---|---|---|---|---|---|"]

@@ -55,11 +55,15 @@ def discretize(z_m, z_dd_mps2, mass_kg: float, dt_s: float, g_mps2: float):
 
 
 def transition(A: np.ndarray, k: int, j: int) -> np.ndarray:
-    """phi(k, j) of eq. (6): A[k-1] A[k-2] ... A[j] for k > j, else the identity."""
-    phi = np.eye(2)
+    """phi(k, j) of eq. (6): A[k-1] A[k-2] ... A[j] for k > j, else the identity.
+    (Plain float arithmetic: a 2x2 product in NumPy costs more in call overhead than in work.)"""
+    a = np.asarray(A, float).reshape(-1, 4).tolist()
+    p00, p01, p10, p11 = 1.0, 0.0, 0.0, 1.0
     for i in range(j, k):
-        phi = A[i] @ phi
-    return phi
+        a00, a01, a10, a11 = a[i]
+        p00, p01, p10, p11 = (a00 * p00 + a01 * p10, a00 * p01 + a01 * p11,
+                              a10 * p00 + a11 * p10, a10 * p01 + a11 * p11)
+    return np.array([[p00, p01], [p10, p11]])
 
 
 def propagate(A: np.ndarray, B: np.ndarray, x0, u) -> np.ndarray:
@@ -106,12 +110,16 @@ def dcm_decomposition(phi: np.ndarray) -> Dcm:
 def divergent_row_weights(A: np.ndarray, B: np.ndarray, v_q, k_end: int, k_start: int = 0) -> np.ndarray:
     """c[i] = v_q^T phi(k_end, i+1) B[i] for i in [k_start, k_end): the weight of input u[i] on
     q[k_end] in eq. (9), by one backward pass (g_{k_end} = v_q, g_i = g_{i+1} A[i])."""
-    c = np.zeros(len(A))
-    gvec = np.asarray(v_q, float).copy()
+    a = np.asarray(A, float).reshape(-1, 4).tolist()
+    b = np.asarray(B, float).tolist()
+    c = [0.0] * len(a)
+    g0, g1 = float(v_q[0]), float(v_q[1])
     for i in range(k_end - 1, k_start - 1, -1):
-        c[i] = gvec @ B[i]
-        gvec = gvec @ A[i]
-    return c
+        a00, a01, a10, a11 = a[i]
+        b0, b1 = b[i]
+        c[i] = g0 * b0 + g1 * b1
+        g0, g1 = g0 * a00 + g1 * a10, g0 * a01 + g1 * a11
+    return np.array(c)
 
 
 def lip_closed_form(x0: float, v0: float, t_s, z_m: float, g_mps2: float, p: float = 0.0):

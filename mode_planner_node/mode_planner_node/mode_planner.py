@@ -59,6 +59,7 @@ class ModePlanner:
         self.com_xy0 = 0.5 * (self.l0[:2] + self.r0[:2]) + np.array([float(c["zmp_offset_x_m"]), 0.0])
         self._last: Optional[ModeResult] = None
         self.selected = self.modes[0]
+        self._imu_applied = np.zeros(2)
         self.events = []
         self.history = []
         if self._evaluator is None:
@@ -138,6 +139,9 @@ class ModePlanner:
         self._advance(t)
         cur = self.current
         z = float(com[2] - self.ground_z)
+        if c["imu_feedback"]:
+            vel = vel.copy()
+            vel[:2] += self._imu_dcm_increment(state, z)
         period = int(min(max((t - cur.t_start) / cur.T, 0.0), 0.999999) * int(c["step_periods"]))
         m = self._mass()
         inp = PlannerInput(t_now=t, x0=np.array([[com[0], vel[0]], [com[1], vel[1]]]), z=z, z_dot=float(vel[2]),
@@ -167,6 +171,29 @@ class ModePlanner:
         self.T_next, self.next_mode = win.steps[1].T, win.steps[1].mode
         self._last = win
         return self._to_plan(win)
+
+    def _imu_dcm_increment(self, state: RobotState, z: float) -> np.ndarray:
+        """The measured DCM error beyond the deadband, as a CoM velocity change [m/s] (each part once).
+
+        The inclination error of eq. (1)'s geometry: Δx = z0 Δθ, Δẋ = z0 ω_gyro (pitch -> x,
+        roll -> -y), its DCM ξ = Δx + Δẋ/ω. Nominal stepping tilts the NAO every step, so only the
+        part beyond ``imu_dcm_deadband_m`` counts; it enters the start state once (the plan keeps
+        it), until ξ falls back inside the deadband."""
+        c = self.cfg
+        w = math.sqrt(float(c["g_mps2"]) / max(z, 1e-3))
+        roll, pitch = float(state.torso_rpy[0]), float(state.torso_rpy[1])
+        gx, gy = float(state.gyro[0]), float(state.gyro[1])
+        xi = np.array([z * pitch + z * gy / w, -z * roll - z * gx / w])
+        dead = np.asarray(c["imu_dcm_deadband_m"], float)
+        excess = np.sign(xi) * np.maximum(np.abs(xi) - dead, 0.0)
+        inc = np.zeros(2)
+        for a in range(2):
+            if excess[a] == 0.0 or np.sign(excess[a]) != np.sign(self._imu_applied[a]) and self._imu_applied[a] != 0:
+                self._imu_applied[a] = 0.0
+            if abs(excess[a]) > abs(self._imu_applied[a]):
+                inc[a] = excess[a] - self._imu_applied[a]
+                self._imu_applied[a] = excess[a]
+        return inc * w
 
     def _theta_at(self, t: float, which: int) -> np.ndarray:
         """The flywheel angle (which=0) or rate (1) of the last plan at t (zeros before the first)."""

@@ -1,10 +1,10 @@
 """Evaluating the modes concurrently (seed 001, Section V-A: "parallel computing with MPI").
 
 :class:`SerialEvaluator` calls planner.evaluate_mode for each mode in turn; :class:`ProcessEvaluator`
-keeps one persistent worker process per mode (multiprocessing, fork-free "spawn" context so it
-also works from a threaded rclpy process), each holding its own PlannerContext, and sends every
-cycle's PlannerInput to all of them at once over pipes: the modes really run at the same time on
-different cores. Both return the same ModeResults for the same input (pure function, same code,
+keeps a persistent worker process for every mode but the first (multiprocessing, fork-free
+"spawn" context so it also works from a threaded rclpy process), each holding its own
+PlannerContext, sends every cycle's PlannerInput to all of them at once over pipes and evaluates
+the first mode itself meanwhile: the modes really run at the same time on different cores. Both return the same ModeResults for the same input (pure function, same code,
 same config): tested bit for bit.
 
 Why not the project's executor (nao_gait_nodes.executor): it fans out independent jobs and starts
@@ -52,13 +52,16 @@ def _worker(conn, mode: str, config: Optional[dict]) -> None:
 
 
 class ProcessEvaluator:
-    """One persistent worker process per mode."""
+    """One persistent worker process per mode but the first, which the calling process evaluates
+    itself meanwhile (it would only wait otherwise): n modes on n processes."""
 
     def __init__(self, modes: Sequence[str], config: Optional[dict] = None, start_timeout_s: float = 60.0):
         self.modes = list(modes)
+        self.local_mode = self.modes[0]
+        self.ctx = PlannerContext.build(config)
         ctx = mp.get_context("spawn")
         self._conns, self._procs = {}, {}
-        for m in self.modes:
+        for m in self.modes[1:]:
             a, b = ctx.Pipe()
             p = ctx.Process(target=_worker, args=(b, m, config), daemon=True, name=f"mode_planner_{m}")
             p.start()
@@ -71,15 +74,15 @@ class ProcessEvaluator:
 
     def evaluate(self, inp: PlannerInput, flags: Optional[dict] = None) -> Dict[str, ModeResult]:
         msg = (inp, dict(flags or {}))
-        for m in self.modes:
+        for m in self._conns:
             self._conns[m].send(msg)
-        out = {}
-        for m in self.modes:
+        out = {self.local_mode: evaluate_mode(inp, self.local_mode, self.ctx, **dict(flags or {}))}
+        for m in self._conns:
             status, res = self._conns[m].recv()
             if status != "ok":
                 raise RuntimeError(f"mode {m}: {res}")
             out[m] = res
-        return out
+        return {m: out[m] for m in self.modes}
 
     def close(self) -> None:
         for m, c in list(self._conns.items()):

@@ -83,7 +83,8 @@ class Flywheel:
             if not self.axes[ax]:
                 continue
             q, qd = float(theta0[ax]), float(theta_d0[ax])
-            col = np.clip(r[:, ax], -tmax, tmax)
+            col = np.clip(r[:, ax], -tmax, tmax).tolist()
+            thk, thdk, twk = [0.0] * n, [0.0] * n, [0.0] * n
             for k in range(n):
                 u = col[k]
                 qd1 = qd - u / I * dt_s
@@ -91,12 +92,13 @@ class Flywheel:
                 if abs(q1 + qd1 * abs(qd1) / (2 * a)) > amax:
                     u = tmax * (1.0 if qd > 0 else -1.0) if qd != 0 else 0.0    # brake
                     qd1 = qd - u / I * dt_s
-                    if qd != 0 and np.sign(qd1) != np.sign(qd):                # stop, do not reverse
+                    if qd != 0 and (qd1 > 0) != (qd > 0):                     # stop, do not reverse
                         u, qd1 = qd * I / dt_s, 0.0
                     q1 = q + qd1 * dt_s
-                tw[k, ax] = u
+                twk[k] = u
                 q, qd = q1, qd1
-                th[k, ax], thd[k, ax] = q, qd
+                thk[k], thdk[k] = q, qd
+            tw[:, ax], th[:, ax], thd[:, ax] = twk, thk, thdk
         return tw, th, thd
 
 

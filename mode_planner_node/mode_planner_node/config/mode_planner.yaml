@@ -114,4 +114,10 @@ start_from: plan
 # 1.3 N m, max 3.7 N m; sagittal 0); fed in whole, that nominal saturation alone made the planner
 # modify every step and fall within 1.2 s. The deadband is an ASSUMPTION set just above those maxima.
 virtual_torque_deadband_Nm: [0.2, 4.0]
+# The measured state error (IMU: Δx = z0 Δθ, Δẋ = z0 ω of eq. 1) as a DCM error ξ = Δx + Δẋ/ω; the part
+# beyond this deadband [x, y] enters the cycle's start state once. MEASURED stepping on the spot: |ξ| up to
+# 0.033 m sagittal and 0.064 m lateral without a push (every step tilts the NAO); a 2 N s forward push
+# gave 0.085 m. The deadband (ASSUMPTION) sits just above the unpushed maxima.
+imu_feedback: true
+imu_dcm_deadband_m: [0.04, 0.07]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)

@@ -1,0 +1,44 @@
+"""The figures of the Section VI experiments: flight (DESIGN §7), impulse units, push timing."""
+import math
+
+import numpy as np
+import pytest
+
+from nao_gait_nodes import metrics
+
+
+def test_flight_phases_needs_both_feet_below_5_percent_for_20_ms():
+    m = 5.36
+    lim = 0.05 * m * 9.81
+    t = np.arange(0, 0.2, 0.005)
+    f = np.full((len(t), 2), 20.0)
+    f[10:15] = [lim * 0.5, lim * 0.9]          # 5 samples = 20 ms (t 0.05 .. 0.07): a flight
+    f[20:23] = [0.0, 0.0]                      # 15 ms: too short
+    f[30:36] = [0.0, lim * 1.1]                # one foot still loaded: not a flight
+    ph = metrics.flight_phases(t, f, m)
+    assert ph == [(pytest.approx(0.05), pytest.approx(0.075))]
+
+
+def test_impulse_figures():
+    fig = metrics.impulse_figures(28.0, 48.0, 0.8)
+    assert fig["impulse_Ns_per_kg"] == pytest.approx(28 / 48)
+    assert fig["dv_per_sqrt_gz0"] == pytest.approx(28 / 48 / math.sqrt(9.81 * 0.8))
+
+
+def test_push_times_follow_the_nominal_step_timeline():
+    from mode_planner_node.config import load_config
+    from mode_planner_node.experiments import push_times
+    cfg = load_config()
+    t = push_times(cfg)
+    t1 = cfg["start_delay_s"] + cfg["first_step_duration_s"]
+    T = cfg["step_duration_s"]
+    assert t["forward_on_spot"] + metrics.PUSH_DURATION_S == pytest.approx(t1 + 3 * T)   # ends with step 4
+    s5 = t1 + 3 * T                                     # step 5: right support
+    assert s5 + cfg["double_support_ratio"] * T <= t["lateral_early"] < t["lateral_late"]
+    assert t["lateral_late"] + metrics.PUSH_DURATION_S <= s5 + T
+
+
+def test_mode_switch_count():
+    from mode_planner_node.experiments import mode_switches
+    sw = mode_switches([{"selected": s} for s in ["walk", "run", "hop", "run", "walk"]])
+    assert sw == {"mode_changes": 4, "run_hop_switches": 2, "cycles_per_mode": {"hop": 1, "run": 2, "walk": 2}}
