@@ -13,6 +13,9 @@ commands:
   zmp_preview: {forward: 0.10, sideward: 0.05}
   lipm3d: {forward: 0.15, sideward: 0.05}
   walk2014: {forward: 0.15, sideward: 0.05}
+  # mode_planner (mode_planner_node, not in `gaits` by default: --gaits mode_planner): 0.05 m/s forward
+  # walked 4 s, 0.1 m/s fell at 1.8 s (measured, batch); sideward not measured (an ASSUMPTION)
+  mode_planner: {forward: 0.05, sideward: 0.03}
 
 command_at_s: 0.5        # the robot stands this long before the command (as tests/test_gaits_walk.py)
 
