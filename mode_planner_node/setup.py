@@ -1,5 +1,7 @@
 """ament_python package mode_planner_node (also pip-installable in the embedded venv)."""
 
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "mode_planner_node"
@@ -12,6 +14,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", sorted(glob(PACKAGE + "/config/*.yaml"))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -15,12 +15,13 @@ import sys
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from std_msgs.msg import String
 
-from nao_gait_nodes.gait_node import GaitNode
+from nao_gait_nodes.gait_node import PARAM_RULES, GaitNode  # noqa: F401  (the same parameter rules)
 from nao_gait_nodes.node_util import run_node
-from nao_sim_bridge.config_util import package_config
+from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
 from nao_sim_bridge.ros_util import contract_publisher
 
 DEFAULTS = package_config(__file__, "mode_planner_node")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "mode_planner_node"))
 
 
 def ranking_msg(ranking: dict) -> DiagnosticStatus:
@@ -35,7 +36,7 @@ def ranking_msg(ranking: dict) -> DiagnosticStatus:
 
 class ModePlannerNode(GaitNode):
     def __init__(self):
-        super().__init__("mode_planner", DEFAULTS)
+        super().__init__("mode_planner", DEFAULTS, DESCRIPTIONS)
         if getattr(self.tier.gait, "name", "") != "mode_planner":
             raise ValueError(f"parameter gait must name the mode planner, got {self.p['gait']!r}")
         self.pub_mode = contract_publisher(self, "/planner/mode")

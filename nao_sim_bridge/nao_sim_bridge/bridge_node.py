@@ -32,15 +32,47 @@ from std_srvs.srv import SetBool, Trigger
 
 from . import contract
 from .bridge_core import BridgeCore, load_controller
-from .config_util import load_yaml, package_config
-from .ros_util import contract_publisher, contract_subscription, declare_parameters_from, run_node
+from .model.build_urdf import IMU_FRAME
+from .config_util import config_path, load_yaml, package_config, parameter_comments
+from .ros_util import (ParamRule, contract_publisher, contract_subscription, declare_parameters_from,
+                       run_node)
 
 DEFAULTS = package_config(__file__, "bridge")
+DESCRIPTIONS = parameter_comments(config_path(__file__, "bridge"))
 MODES = ("realtime", "lockstep")
+#: What each parameter accepts beyond its type. Bounds are sanity limits, not model values:
+#: a period below 10 us or above 1 s, or a real-time factor outside 1e-3..1e3, is a typo.
+#: Only the parameters marked runtime take effect when changed while running; the others
+#: are read-only (``ros2 param set`` is refused with the reason).
+PARAM_RULES = {
+    "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
+    "period_fast_s": ParamRule(range=(1e-5, 1.0)),
+    "period_mid_s": ParamRule(range=(1e-5, 1.0)),
+    "period_slow_s": ParamRule(range=(1e-5, 1.0)),
+    "diagnostics_period_s": ParamRule(range=(1e-3, 3600.0)),
+    "mode": ParamRule(choices=MODES),
+    "real_time_factor": ParamRule(range=(1e-3, 1e3), runtime=True),
+    "lockstep_timeout_s": ParamRule(range=(1e-3, 3600.0)),
+    "lockstep_max_timeouts": ParamRule(range=(1, 2**31 - 1)),
+    "lockstep_resend_s": ParamRule(range=(1e-3, 3600.0)),
+    "duration_s": ParamRule(range=(0.0, 1e9)),
+    "push_duration_s": ParamRule(range=(1e-5, 3600.0)),
+    "push_at_s": ParamRule(range=(-1.0, 1e9)),
+    "reset_keyframe": ParamRule(runtime=True),
+    "step_n": ParamRule(range=(1, 2**31 - 1), runtime=True),
+}
 
 
 class TierLost(RuntimeError):
     """Lockstep cannot go on: the tier above stopped answering."""
+
+
+def _quat_matrix(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _time_msg(ns: int) -> TimeMsg:
@@ -50,7 +82,7 @@ def _time_msg(ns: int) -> TimeMsg:
 class BridgeNode(Node):
     def __init__(self, **kw):
         super().__init__("nao_sim_bridge", **kw)
-        p = declare_parameters_from(self, DEFAULTS)
+        p = declare_parameters_from(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS, self._on_param_change)
         self._check_params(p)
         self.p = p
 
@@ -88,8 +120,9 @@ class BridgeNode(Node):
             self._stab_state = (stabilizer_state, stabilizer_state_to_msg)
             self.pub["/stabilizer/state"] = contract_publisher(self, "/stabilizer/state")
         self._make_messages()
-        for t in (x.strip() for x in p["start_when_subscribed"].split(",")):
-            if t and t not in self.pub:
+        self._start_robot_description_and_tf()
+        for t in ("/" + x.strip().lstrip("/") for x in p["start_when_subscribed"].split(",") if x.strip()):
+            if t not in self.pub:
                 raise ValueError(f"start_when_subscribed: the bridge does not publish {t!r}")
 
         # subscriptions and services ----------------------------------------
@@ -98,18 +131,17 @@ class BridgeNode(Node):
         contract_subscription(self, "/push", self._on_push)
         self._answered_ns = -1
         self._reference_from_msg = None
-        self._wait_topic = p["lockstep_wait_topic"]
+        # contract keys are the root-namespace names; a relative value names the same topic
+        self._wait_topic = "/" + p["lockstep_wait_topic"].lstrip("/") if p["lockstep_wait_topic"] else ""
         ref_topics = {"/gait/reference"} | ({self._wait_topic} if self._wait_topic else set())
         self._tier_sub = None
         for name in sorted(ref_topics):
             sub = contract_subscription(self, name, lambda m, n=name: self._on_tier_answer(n, m))
             if name == self._wait_topic:
                 self._tier_sub = sub
-        self.create_service(Trigger, "/sim/reset", self._srv_reset)
-        self.create_service(SetBool, "/sim/pause", self._srv_pause)
-        self.create_service(Trigger, "/sim/step", self._srv_step)
-        self.declare_parameter("step_n", 1)
-        self.declare_parameter("reset_keyframe", p["keyframe"])
+        self.create_service(Trigger, "sim/reset", self._srv_reset)     # contract.SERVICES: relative
+        self.create_service(SetBool, "sim/pause", self._srv_pause)
+        self.create_service(Trigger, "sim/step", self._srv_step)
 
         self.paused = False
         self.deadline_misses = 0
@@ -121,17 +153,24 @@ class BridgeNode(Node):
         self._last_diag_wall = self._wall0
         self._last_diag_sim = self.core.t_s
         self.published = {name: 0 for name in self.pub}
+        self.published["/robot_description"] = 1
         self.get_logger().info(
             f"NAO bridge up: mode={p['mode']} dt={self.sim.dt*1e3:g} ms controller={p['controller']} "
             f"mass={self.sim.total_mass():.3f} kg")
 
     # ---------------------------------------------------------------- checks
+    def _on_param_change(self, name: str, value) -> None:
+        """A validated runtime change (PARAM_RULES runtime): it is in self.p already."""
+        if name == "real_time_factor":
+            self._rtf_changed = True        # the realtime loop restarts its pacing from now
+        self.get_logger().info(f"parameter {name} set to {value!r}")
+
     def _check_params(self, p) -> None:
         if p["mode"] not in MODES:
             raise ValueError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
         if not (p["real_time_factor"] > 0):
             raise ValueError(f"parameter real_time_factor must be > 0, got {p['real_time_factor']}")
-        if p["lockstep_wait_topic"] and p["lockstep_wait_topic"] not in contract.TOPICS:
+        if p["lockstep_wait_topic"] and "/" + p["lockstep_wait_topic"].lstrip("/") not in contract.TOPICS:
             raise ValueError(f"lockstep_wait_topic {p['lockstep_wait_topic']!r} is not in the contract")
         if len(p["push_force_N"]) != 3:
             raise ValueError(f"parameter push_force_N needs 3 values [N], got {p['push_force_N']}")
@@ -140,6 +179,47 @@ class BridgeNode(Node):
         for k in ("sim_config", "controller_config"):
             if p[k] and not Path(p[k]).is_file():
                 raise ValueError(f"parameter {k}: no such file {p[k]!r}")
+
+    # ------------------------------------------------------- URDF and /tf
+    def _start_robot_description_and_tf(self) -> None:
+        """/robot_description once (latched) and, where tf2_msgs is installed, /tf every 20 ms
+        (world -> base_link from the torso pose, the URDF's joints from the joint positions:
+        what robot_state_publisher would send). Without tf2_msgs the recorder writes /tf into
+        the bags from the same data (bag/tf.py)."""
+        from std_msgs.msg import String
+        from .model import MODEL_URDF
+        from .tf_tree import UrdfTree
+        urdf = MODEL_URDF.read_text(encoding="utf-8")
+        self.pub["/robot_description"] = contract_publisher(self, "/robot_description")
+        self.pub["/robot_description"].publish(String(data=urdf))     # counted in __init__
+        self._tf = None
+        if not self.p["publish_tf"]:
+            return
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.get_logger().info("no tf2_msgs here: /tf is not published live (the recorder "
+                                   "writes it into bags)")
+            return
+        from geometry_msgs.msg import TransformStamped
+        self.pub["/tf"] = contract_publisher(self, "/tf")
+        self._tf = (UrdfTree.from_string(urdf), TFMessage, TransformStamped)
+
+    def _publish_tf(self, stamp: TimeMsg) -> None:
+        from .bag.tf import robot_transforms
+        tree, TFMessage, TransformStamped = self._tf
+        pos, quat = self.sim.torso_pose()
+        q = dict(zip(contract.JOINT_NAMES, self.core.frame.joint_pos.tolist()))
+        msg = TFMessage()
+        for parent, child, xyz, rot in robot_transforms(tree, q, pos, quat):
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
+            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = \
+                (float(v) for v in xyz)
+            (t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y,
+             t.transform.rotation.z) = (float(v) for v in rot)
+            msg.transforms.append(t)
+        self._publish("/tf", msg)
 
     # -------------------------------------------------------------- messages
     def _make_messages(self) -> None:
@@ -151,7 +231,7 @@ class BridgeNode(Node):
         self.m_targets = JointState()
         self.m_targets.name = list(contract.JOINT_NAMES)
         self.m_imu = Imu()
-        self.m_imu.header.frame_id = "imu_torso"
+        self.m_imu.header.frame_id = IMU_FRAME         # a frame of the URDF (accelerometer site)
         self.m_fsr = {side: WrenchStamped() for side in ("left", "right")}
         self.m_fsr["left"].header.frame_id = "l_sole"
         self.m_fsr["right"].header.frame_id = "r_sole"
@@ -212,8 +292,9 @@ class BridgeNode(Node):
         o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in pos)
         (o.pose.pose.orientation.w, o.pose.pose.orientation.x, o.pose.pose.orientation.y,
          o.pose.pose.orientation.z) = (float(v) for v in quat)
-        # twist: linear in the world frame (evaluation convenience), angular in the torso frame
-        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = (float(v) for v in v_world)
+        # twist in child_frame_id (torso), as nav_msgs/Odometry defines it: R^T v_world
+        v_body = _quat_matrix(quat).T @ np.asarray(v_world, float)
+        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = (float(v) for v in v_body)
         o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = (float(v) for v in w_body)
         self._publish("/ground_truth/odom", o)
         c = self.sim.com()
@@ -292,7 +373,7 @@ class BridgeNode(Node):
             self.core.queue_references(refs)
 
     def _srv_reset(self, req, res):
-        name = self.get_parameter("reset_keyframe").value
+        name = self.p["reset_keyframe"] or self.p["keyframe"]
         try:
             self.core.reset(name)
             res.success, res.message = True, f"reset to {name!r}"
@@ -307,7 +388,7 @@ class BridgeNode(Node):
         return res
 
     def _srv_step(self, req, res):
-        n = int(self.get_parameter("step_n").value)
+        n = self.p["step_n"]
         if not self.paused:
             res.success, res.message = False, "not paused: /sim/step works while paused"
         elif n < 1:
@@ -353,6 +434,8 @@ class BridgeNode(Node):
                 self._publish("/controller/joint_targets", self.m_targets)
         if "_20ms" in due:
             self._publish_sensors("_20ms")
+            if self._tf is not None:
+                self._publish_tf(stamp)
         if "_5ms" in due:
             if self._stab_state is not None:
                 get, encode = self._stab_state
@@ -390,7 +473,7 @@ class BridgeNode(Node):
 
     def _wait_for_listeners(self) -> bool:
         """Hold the first sample until the topics in start_when_subscribed have a subscriber."""
-        topics = [t.strip() for t in self.p["start_when_subscribed"].split(",") if t.strip()]
+        topics = ["/" + t.strip().lstrip("/") for t in self.p["start_when_subscribed"].split(",") if t.strip()]
         if not topics:
             return True
         deadline = time.monotonic() + self.p["lockstep_timeout_s"]
@@ -424,7 +507,7 @@ class BridgeNode(Node):
                                     f"its tick after {self.p['lockstep_timeout_s']} s")
             return 3
         realtime = self.p["mode"] == "realtime"
-        rtf = self.p["real_time_factor"]
+        self._rtf_changed = False
         mid = self.core.steps["_5ms"]
         end_steps = int(round(self.p["duration_s"] / self.sim.dt)) if self.p["duration_s"] > 0 else None
         if not self._wait_for_listeners():
@@ -446,6 +529,9 @@ class BridgeNode(Node):
                 if not realtime:
                     ex.spin_once(timeout_sec=0)
                 if realtime:
+                    rtf = self.p["real_time_factor"]
+                    if self._rtf_changed:           # set_parameters: pace from here at the new factor
+                        wall0, step0, self._rtf_changed = now, k, False
                     target = wall0 + (k - step0) * self.sim.dt / rtf
                     if now >= target:
                         ex.spin_once(timeout_sec=0)     # behind: still serve commands
