@@ -63,5 +63,7 @@ per_gait:
   # walk2014: the shared defaults (forward faster with the lipm3d setting, 12.6 against 8.5 cm/s
   # at 15 cm/s commanded, but sideward it then drifts backwards).
   walk2014: {}
-  # mode_planner (mode_planner_node): as zmp_preview, whose CoM/ZMP references it resembles most
+  # mode_planner (mode_planner_node): as lipm3d (imu estimate, sagittal loop on, swing sole from the
+  # plan): stepping on the spot walked 4 s; zmp_preview's setting (kinematic) fell at 0.96 s (measured,
+  # an earlier state of the planner)
   mode_planner: {axis_gain_scale: [1.0, 1.0], swing_tilt_compensation: false}
