@@ -52,6 +52,11 @@ class WalkLog:
     servo_tau_s: Optional[np.ndarray] = None
     servo_w0: Optional[np.ndarray] = None
     motor_model: str = ""
+    #: (n, 2) vertical contact force of the left / right foot [N] (= the foot's FSR sum while no
+    #: cell saturates at 25 N; what the flight test of DESIGN §7 needs below 5 % of m g)
+    foot_force: Optional[np.ndarray] = None
+    #: the gait's per-cycle record if it keeps one (the mode planner's ranking: ``history``)
+    gait_history: Optional[list] = None
 
     @property
     def sim_s(self) -> float:
@@ -123,7 +128,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     every = max(1, int(cfg["log_every_n"]))
     rows = {k: [] for k in ("t", "com", "com_vel", "torso_pos", "torso_rpy", "com_ref", "zmp_ref",
                             "cop", "l_sole", "r_sole", "l_sole_ref", "r_sole_ref", "support", "tau_virt",
-                            "effort", "q_err", "q_cmd", "joint_vel")}
+                            "effort", "q_err", "q_cmd", "joint_vel", "foot_force")}
     changes = [(int(round(r[0] / dt)), r[1:]) for r in (sc.get("command_changes") or [])]
     fallen = None
     pred = None
@@ -167,15 +172,21 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["q_err"].append(cmd_out.positions - sim.joint_positions())
             rows["q_cmd"].append(cmd_out.positions)
             rows["joint_vel"].append(sim.joint_velocities())
+            rows["foot_force"].append([sim.foot_wrench("left")[0], sim.foot_wrench("right")[0]])
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
                 if cfg["stop_on_fall"]:
                     break
     arr = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    hist = getattr(planner.gait, "history", None)
+    close = getattr(planner.gait, "close", None)
+    if close:
+        close()
     from nao_sim_bridge import contract
     lead = {contract.COUPLED_JOINT[0]: contract.COUPLED_JOINT[1]}
     sv = [sim.servos[lead.get(j, j)] for j in contract.JOINT_NAMES]
     return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc,
+                   gait_history=list(hist) if hist is not None else None,
                    servo_tau_s=np.array([x.tau_s for x in sv]), servo_w0=np.array([x.w_0 for x in sv]),
                    motor_model=sim.motor_model, **arr)
 

@@ -26,14 +26,14 @@ from . import trajectory_codec as tc
 from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_node, sensor_frame,
                         step_index)
 from .sync import StampSync
-from .gaits import GAITS
+from .gaits import registered_gaits
 from .viz import plan_shapes, sole_box
 from .tiers import PlannerTier, robot_state
 
 DEFAULTS = package_config(__file__, "gait_node")
 DESCRIPTIONS = parameter_comments(config_path(__file__, "gait_node"))
 PARAM_RULES = {   # sanity bounds (a step outside 10 us..1 s is a typo), not model values
-    "gait": ParamRule(choices=tuple(GAITS)),
+    "gait": ParamRule(choices=tuple(registered_gaits())),   # with the gaits of upper packages (entry points)
     "physics_dt_s": ParamRule(range=(1e-5, 1.0)),
     "command_at_s": ParamRule(range=(0.0, 1e9)),
 }
@@ -49,9 +49,11 @@ def keyframe_soles(keyframe: str):
 
 
 class GaitNode(Node):
-    def __init__(self):
-        super().__init__("gait_planner")
-        p = self.p = declare_from_yaml(self, DEFAULTS, PARAM_RULES, DESCRIPTIONS)
+    def __init__(self, node_name: str = "gait_planner", defaults: dict | None = None,
+                 descriptions: dict | None = None):
+        super().__init__(node_name)
+        p = self.p = declare_from_yaml(self, DEFAULTS if defaults is None else defaults, PARAM_RULES,
+                                       DESCRIPTIONS if descriptions is None else descriptions)
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
@@ -150,10 +152,15 @@ class GaitNode(Node):
                 continue
             self.last_plan = tc.plan_to_msg(plan, frame.t_s)
             self.pub_plan.publish(self.last_plan)
+            self.after_plan(frame.t_s)
             self.diag.cycle(time.perf_counter() - t0)
             if self.pub_markers is not None:
                 self.pub_markers.publish(self._markers(plan, self.last_plan.header.stamp))
         self.diag.maybe_publish()
+
+
+    def after_plan(self, t_s: float) -> None:
+        """Hook for nodes built on this one (mode_planner_node publishes its ranking here)."""
 
 
 def main(args=None) -> int:
