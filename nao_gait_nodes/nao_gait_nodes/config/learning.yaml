@@ -1,0 +1,93 @@
+# Learned walking from 3D points (thesis seed 000, second half; DESIGN.md §10).
+# Package nao_gait_nodes.learning: skeleton (demonstrations), bvh, mapping, dmp, gait, power.
+# Units: m, s, rad. (thesis) = value on the slides; ASSUMPTION = not given there, chosen and why.
+
+# ---------------------------------------------------------------- demonstrations (skeleton.py)
+skeleton:
+  rate_hz: 30.0                 # Kinect frame rate (thesis: Kinect; 30 Hz is the sensor's rate)
+  # ASSUMPTION: a 1.75 m adult with Winter's segment proportions (Winter, Biomechanics and Motor
+  # Control of Human Movement, 2009, Fig. 4.1): thigh 0.245 H, shank 0.246 H, ankle height 0.039 H,
+  # hip half-width 0.191 H / 2, foot (ankle -> toe) 0.116 H ~ 0.152 H x 0.8.
+  height_m: 1.75
+  hip_offset_y_m: 0.0875        # pelvis centre -> hip joint, lateral
+  hip_offset_z_m: 0.08          # pelvis centre -> hip joint, down
+  thigh_m: 0.429
+  shank_m: 0.430
+  ankle_height_m: 0.068         # ankle joint above the sole
+  foot_length_m: 0.16           # ankle -> toe point ("FootLeft" of a Kinect skeleton), forward
+  spine_m: 0.50                 # pelvis centre -> spine_shoulder
+  shoulder_half_width_m: 0.18
+  upper_arm_m: 0.30
+  forearm_m: 0.26
+  # Kinect-like measurement errors. ASSUMPTION: Kinect v2 joint positions jitter by a few mm
+  # (Otte et al. 2016 report 2-10 mm for lower-body joints at 2 m); white noise plus a slow
+  # random-walk jitter, and frames dropped at random (tracking lost).
+  noise_sigma_m: 0.004
+  jitter_sigma_m: 0.002         # random-walk step per frame, pulled back with time constant below
+  jitter_tau_s: 0.5
+  drop_probability: 0.03        # a frame is missing (row of NaN in the CSV)
+  seed: 10
+  # The known joint-angle curves. No recorded human data set is reachable here, so the curves are
+  # ASSUMED: the NAO-feasible pattern of the ZMP preview gait (straight, sideward) and a
+  # quasi-static kick, turned into leg joint angles by the NAO leg IK; the human skeleton is driven
+  # by those angles (angles transfer between bodies; step lengths scale with the legs).
+  straight: {vx_mps: 0.1, vy_mps: 0.0, steps: 10}      # 10 straight steps (thesis scenario)
+  sideward: {vx_mps: 0.0, vy_mps: 0.05, steps: 20}     # 20 sideward steps (thesis scenario)
+  settle_s: 0.8                 # standing after the last step (the gait comes to rest)
+  kick:                         # ASSUMPTION: quasi-static right-foot kick standing on the left foot
+    shift_s: 1.2                # CoM over the left sole
+    shift_y_m: 0.045            # lateral CoM shift (left sole centre is 0.05 m left)
+    lift_s: 0.4
+    lift_m: 0.025
+    back_s: 0.4
+    back_x_m: -0.03
+    kick_s: 0.25
+    kick_x_m: 0.06
+    return_s: 0.5
+    unshift_s: 1.2
+# ---------------------------------------------------------------- mapping (mapping.py)
+mapping:
+  lowpass_hz: 5.0               # ASSUMPTION: zero-phase Butterworth cut-off; gait content < 3 Hz at 0.3 s steps
+  lowpass_order: 2
+  resample_dt_s: 0.005          # the state manager's period (5 ms); the planner samples it every 20 ms
+  max_gap_frames: 5             # dropped frames bridged by interpolation; longer gaps are an error
+  clip_to_limits: true          # angles clipped to the NAO's joint ranges (nao_v6_params.yaml)
+# ---------------------------------------------------------------- DMPs (dmp.py)
+dmp:
+  alpha_y: 25.0                 # ASSUMPTION: the thesis gives none; Ijspeert et al. 2013's 25
+  # beta_y = alpha_y / 4 (thesis: critically damped)
+  alpha_x: 4.6                  # ASSUMPTION: x(T) = e^-4.6 = 0.01 at the end of the demonstration
+  basis_per_s: 25.0             # N_bf per second of demonstration (ASSUMPTION: 1 deg RMS needs ~20/s for 0.3 s steps)
+  basis_width_overlap: 0.5      # h_i from the spacing of the centres (Psi_i = Psi_{i+1} = 0.5 at the midpoint)
+  tau_min: 0.5                  # physical execution bound 0.5 <= tau (thesis, by trial and error)
+  # numerical bound alpha_y * dt / 4 < tau (thesis) is checked from the step size
+# ---------------------------------------------------------------- the dmp gait (gait.py)
+gait:
+  primitives: [straight, sideward, kick]   # played in this order, concatenated by Algorithm 3
+  tau: 1.0                      # temporal scaling of every primitive
+  start_delay_s: 0.3            # standing before the first primitive
+  dt_s: 0.005                   # regeneration step (Algorithm 2) = the resampled demonstration step
+  plan_dt_s: 0.01
+  horizon_s: 1.0
+  com_height_m: 0.26            # for the plan's ZMP / DCM (LIPM relation p = c - c''/k_c^2), as walk2014
+  g_mps2: 9.81
+  single_support_height_m: 0.002  # a foot higher than the other by this is the swing foot
+  weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
+  walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains)
+# ---------------------------------------------------------------- PoWER (power.py)
+power:
+  primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)
+  iterations: 24
+  sigma: 2.0                    # ASSUMPTION: exploration std of phi on the weights (forcing-term units)
+  mu: 0.0                       # phi ~ N(mu, sigma^2) (thesis)
+  importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)
+  sigma_decay: 0.95             # ASSUMPTION: exploration shrinks per iteration (Kober & Peters anneal it)
+  converged_tol: 1.0e-3         # stop when |w_{k+1} - w_k| / |w_k| is below this
+  reward_offset: 20000.0        # R used in the update = R + offset (> 0): see power.py
+  k_sideward: 1000.0            # R_sideward = k * d_sideward [1/m] (ASSUMPTION: thesis gives no k)
+  k_x_offset: 1000.0            # R_x_offset = -k |x_f - x_0| beyond 0.01 m
+  k_y_offset: 0.0               # sideward walking: y is the goal direction, its offset is the distance (see power.py)
+  dead_band_m: 0.01             # (thesis)
+  duration_s: null              # rollout length: null = the played primitives + 1 s
+  seed: 10
+  workers: serial               # executor spec: serial | local:N | ray
