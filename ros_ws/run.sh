@@ -11,7 +11,7 @@ usage() {
   cat <<USAGE
 Usage: ros_ws/run.sh [options]
 
-  --gait NAME        zmp_preview | lipm3d | walk2014          (default zmp_preview)
+  --gait NAME        zmp_preview | lipm3d | walk2014 | dmp    (default zmp_preview; dmp: the learned primitives, ignores --vx/--vy/--wz)
   --vx V --vy V --wz W   walk command [m/s, m/s, rad/s]       (default 0.1 0 0)
   --duration S       sim seconds to walk                        (default 10)
   --push-at S        scripted push at sim time S [s]            (default: none)
@@ -47,7 +47,7 @@ done
 num() { [[ "$1" =~ ^-?[0-9]+([.][0-9]+)?$ ]] || { echo "run.sh: $2 must be a number, got '$1'" >&2; exit 2; }; }
 num "$vx" --vx; num "$vy" --vy; num "$wz" --wz; num "$duration" --duration
 [ -z "$push_at" ] || num "$push_at" --push-at
-case "$gait" in zmp_preview|lipm3d|walk2014) ;; *) echo "run.sh: unknown gait '$gait'" >&2; exit 2 ;; esac
+case "$gait" in zmp_preview|lipm3d|walk2014|dmp) ;; *) echo "run.sh: unknown gait '$gait'" >&2; exit 2 ;; esac
 
 "$here/setup_env.sh"
 # shellcheck disable=SC1091

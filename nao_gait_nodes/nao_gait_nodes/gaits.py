@@ -9,6 +9,7 @@ GAITS = {
     "zmp_preview": ("nao_gait_nodes.zmp_preview", "ZmpPreviewGait"),
     "lipm3d": ("nao_gait_nodes.lipm3d", "Lipm3dGait"),
     "walk2014": ("nao_gait_nodes.walk2014", "Walk2014Gait"),
+    "dmp": ("nao_gait_nodes.learning.gait", "DmpGait"),   # learned primitives (thesis, issue #10)
 }
 
 

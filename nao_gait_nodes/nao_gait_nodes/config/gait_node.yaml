@@ -1,5 +1,5 @@
 # Defaults of the gait node, the 20 ms planner tier (every key is a ROS parameter).
-gait: zmp_preview           # one of nao_gait_nodes.gaits.GAITS: zmp_preview | lipm3d | walk2014
+gait: zmp_preview           # one of nao_gait_nodes.gaits.GAITS: zmp_preview | lipm3d | walk2014 | dmp
 gait_config: ""             # YAML file overriding the gait's config/<gait>.yaml
 physics_dt_s: 0.0005        # the bridge's physics step [s]
 keyframe: standing          # the bridge's start keyframe: its sole poses define the world frame

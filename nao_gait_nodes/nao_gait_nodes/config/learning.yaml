@@ -34,17 +34,19 @@ skeleton:
   straight: {vx_mps: 0.1, vy_mps: 0.0, steps: 10}      # 10 straight steps (thesis scenario)
   sideward: {vx_mps: 0.0, vy_mps: 0.05, steps: 20}     # 20 sideward steps (thesis scenario)
   settle_s: 0.8                 # standing after the last step (the gait comes to rest)
-  kick:                         # ASSUMPTION: quasi-static right-foot kick standing on the left foot
-    shift_s: 1.2                # CoM over the left sole
+  kick:                         # ASSUMPTION: a short right-foot kick standing on the left foot
+    # (single support kept to 0.65 s: quasi-static 1.55 s on one leg saturated the support hip roll
+    # at its 3.35 N m and the robot rolled over, measured)
+    shift_s: 0.8                # CoM over the left sole
     shift_y_m: 0.045            # lateral CoM shift (left sole centre is 0.05 m left)
-    lift_s: 0.4
+    lift_s: 0.15
     lift_m: 0.025
-    back_s: 0.4
+    back_s: 0.15
     back_x_m: -0.03
-    kick_s: 0.25
+    kick_s: 0.15
     kick_x_m: 0.06
-    return_s: 0.5
-    unshift_s: 1.2
+    return_s: 0.2
+    unshift_s: 0.8
 # ---------------------------------------------------------------- mapping (mapping.py)
 mapping:
   lowpass_hz: 5.0               # ASSUMPTION: zero-phase Butterworth cut-off; gait content < 3 Hz at 0.3 s steps
@@ -64,14 +66,24 @@ dmp:
 # ---------------------------------------------------------------- the dmp gait (gait.py)
 gait:
   primitives: [straight, sideward, kick]   # played in this order, concatenated by Algorithm 3
-  tau: 1.0                      # temporal scaling of every primitive
+  # temporal scaling per primitive (0.5 <= tau, thesis). Measured (batch, the whole scenario): the
+  # kick at tau 1.0 and 1.3 fell during its single support (the support hip roll saturates), at 0.8
+  # the scenario ends standing.
+  tau: {straight: 1.0, sideward: 1.0, kick: 0.8}
   start_delay_s: 0.3            # standing before the first primitive
   dt_s: 0.005                   # regeneration step (Algorithm 2) = the resampled demonstration step
   plan_dt_s: 0.01
   horizon_s: 1.0
   com_height_m: 0.26            # for the plan's ZMP / DCM (LIPM relation p = c - c''/k_c^2), as walk2014
   g_mps2: 9.81
-  single_support_height_m: 0.002  # a foot higher than the other by this is the swing foot
+  # the CoM: fk = the primitive's own (torso by forward kinematics); zmp_preview = re-planned by
+  # the preview controller so the ZMP follows the played support feet (see gait.balanced_com)
+  balance: zmp_preview
+  # a foot higher than the other by more than this is the swing foot (plan.support and the hand-over
+  # of the world anchor). ASSUMPTION: above the height difference the Kinect noise leaves in most
+  # mapped standing samples, well below the demonstrations' 20 mm lift.
+  single_support_height_m: 0.002
+  swing_detect_height_m: 0.008  # a swing is a run above the value before that rises above this somewhere
   weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
   walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains)
 # ---------------------------------------------------------------- PoWER (power.py)

@@ -60,3 +60,5 @@ per_gait:
   # walk2014: the shared defaults (forward faster with the lipm3d setting, 12.6 against 8.5 cm/s
   # at 15 cm/s commanded, but sideward it then drifts backwards).
   walk2014: {}
+  # dmp: the learned primitives balanced as the thesis does ("Model: Walk2014"): Walk2014's settings
+  dmp: {}

@@ -179,16 +179,19 @@ def regenerate(dmp: DMP, tau: float = 1.0, dt_s: Optional[float] = None, y_start
     return y
 
 
-def concatenate(dmps: Sequence[DMP], tau: float = 1.0, dt_s: Optional[float] = None,
+def concatenate(dmps: Sequence[DMP], tau=1.0, dt_s: Optional[float] = None,
                 weights: Optional[Sequence[Optional[np.ndarray]]] = None, y_start=None) -> List[np.ndarray]:
     """Algorithm 3: each primitive from the second on starts at the previous one's end value
-    (ẏ = ÿ = 0). Returns the list of regenerated segments; the first sample of segment k+1 equals
-    the last of segment k."""
+    (ẏ = ÿ = 0). ``tau``: one temporal scaling for all, or one per primitive. Returns the list of
+    regenerated segments; the first sample of segment k+1 equals the last of segment k."""
+    taus = [float(tau)] * len(dmps) if np.ndim(tau) == 0 else [float(t) for t in tau]
+    if len(taus) != len(dmps):
+        raise ValueError(f"{len(taus)} tau values for {len(dmps)} primitives")
     out = []
     prev = y_start
     for k, d in enumerate(dmps):
         w = None if weights is None else weights[k]
-        seg = regenerate(d, tau, dt_s, y_start=prev, weights=w)
+        seg = regenerate(d, taus[k], dt_s, y_start=prev, weights=w)
         out.append(seg)
         prev = seg[-1]
     return out
