@@ -21,5 +21,6 @@ setup(
         "gait_node = nao_gait_nodes.gait_node:main",
         "state_manager = nao_gait_nodes.state_manager_node:main",
         "scenarios = nao_gait_nodes.scenarios:main",
+        "learn = nao_gait_nodes.learning.power:main",
     ]},
 )

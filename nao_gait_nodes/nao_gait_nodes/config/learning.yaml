@@ -33,7 +33,7 @@ skeleton:
   # by those angles (angles transfer between bodies; step lengths scale with the legs).
   straight: {vx_mps: 0.1, vy_mps: 0.0, steps: 10}      # 10 straight steps (thesis scenario)
   sideward: {vx_mps: 0.0, vy_mps: 0.05, steps: 20}     # 20 sideward steps (thesis scenario)
-  settle_s: 0.8                 # standing after the last step (the gait comes to rest)
+  settle_s: 0.8                 # after the last step: the CoM moves over the feet's midpoint and rests
   kick:                         # ASSUMPTION: a short right-foot kick standing on the left foot
     # (single support kept to 0.65 s: quasi-static 1.55 s on one leg saturated the support hip roll
     # at its 3.35 N m and the robot rolled over, measured)
@@ -82,6 +82,11 @@ gait:
   # a foot higher than the other by more than this is the swing foot (plan.support and the hand-over
   # of the world anchor). ASSUMPTION: above the height difference the Kinect noise leaves in most
   # mapped standing samples, well below the demonstrations' 20 mm lift.
+  # HipYawPitch played: demonstrated (the mapped, shared value) or zero. ASSUMPTION: zero, because
+  # none of the demonstrations turns (their known HipYawPitch is 0) and the mapped value is Kinect
+  # noise (1.6-2.2 deg RMS) that turns every planned sole (measured: 12 deg of heading drift and a
+  # fall at 9.8 s of the scenario with it)
+  hip_yaw_pitch: zero
   single_support_height_m: 0.002
   swing_detect_height_m: 0.008  # a swing is a run above the value before that rises above this somewhere
   weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
@@ -89,9 +94,10 @@ gait:
 # ---------------------------------------------------------------- PoWER (power.py)
 power:
   primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)
-  iterations: 24
-  sigma: 2.0                    # ASSUMPTION: exploration std of phi on the weights (forcing-term units)
+  iterations: 12                # budget (the measured run: see README); stops earlier on convergence
+  sigma: 5.0                    # ASSUMPTION: exploration std of phi [rad/s^2 of the forcing term], divided per joint by |y_g - y_0| (power.py)
   mu: 0.0                       # phi ~ N(mu, sigma^2) (thesis)
+  rollouts_per_iteration: 1     # thesis: one; more are an extension, evaluated concurrently by the executor
   importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)
   sigma_decay: 0.95             # ASSUMPTION: exploration shrinks per iteration (Kober & Peters anneal it)
   converged_tol: 1.0e-3         # stop when |w_{k+1} - w_k| / |w_k| is below this
@@ -100,6 +106,9 @@ power:
   k_x_offset: 1000.0            # R_x_offset = -k |x_f - x_0| beyond 0.01 m
   k_y_offset: 0.0               # sideward walking: y is the goal direction, its offset is the distance (see power.py)
   dead_band_m: 0.01             # (thesis)
+  # R_joint: beyond the NAO's ranges by more than this. ASSUMPTION: the unexplored sideward primitive
+  # regenerates 0.33 deg past RAnkleRoll's limit, where its mapped demonstration was clipped (measured)
+  joint_limit_tolerance_rad: 0.01
   duration_s: null              # rollout length: null = the played primitives + 1 s
   seed: 10
   workers: serial               # executor spec: serial | local:N | ray

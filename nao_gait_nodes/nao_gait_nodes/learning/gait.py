@@ -93,6 +93,10 @@ def joints_to_layout(q: np.ndarray, dt_s: float, kin: LegKinematics, cfg: dict, 
     """
     m = len(q)
     hyp = 0.5 * (q[:, 0] + q[:, 6])                         # one HipYawPitch motor for both legs
+    if cfg["hip_yaw_pitch"] == "zero":
+        hyp = np.zeros(m)
+    elif cfg["hip_yaw_pitch"] != "demonstrated":
+        raise ValueError(f"gait.hip_yaw_pitch must be 'demonstrated' or 'zero', got {cfg['hip_yaw_pitch']!r}")
     rel = {"left": np.zeros((m, 4)), "right": np.zeros((m, 4))}
     for i in range(m):
         for side, sl in (("left", slice(0, 6)), ("right", slice(6, 12))):
@@ -209,9 +213,9 @@ class DmpGait:
         self.dt = float(c["dt_s"])
         tau = c["tau"]
         if isinstance(tau, dict):
-            unknown = set(tau) - set(c["primitives"])
+            unknown = set(tau) - set(skeleton.DEMOS)
             if unknown:
-                raise ValueError(f"gait.tau names unknown primitives {sorted(unknown)}")
+                raise ValueError(f"gait.tau names unknown primitives {sorted(unknown)}; known: {skeleton.DEMOS}")
             tau = [float(tau.get(n, 1.0)) for n in c["primitives"]]
         segs = D.concatenate(self.dmps, tau=tau, dt_s=self.dt)
         self.segment_names = [d.name for d in self.dmps]

@@ -62,7 +62,7 @@ def _walk_pattern(vx: float, vy: float, steps: int, settle_s: float, dt: float):
     gait.reset(_dummy_state(0.0), l0, r0)
     gait.set_command(vx, vy, 0.0)
     t_stop = t0 + steps * T                   # the command ends after the last step has started
-    t_end = t_stop + 2 * T + settle_s
+    t_end = t_stop + 3 * T
     period = float(gait.cfg["T_s"])
     ts, com, ls, rs = [], [], [], []
     t = 0.0
@@ -80,7 +80,22 @@ def _walk_pattern(vx: float, vy: float, steps: int, settle_s: float, dt: float):
     grid = np.arange(0.0, ts[-1] + 1e-9, dt)
     def interp(a):
         return np.column_stack([np.interp(grid, ts, a[:, j]) for j in range(a.shape[1])])
-    return grid, interp(com), interp(ls), interp(rs)
+    com, ls, rs = interp(com), interp(ls), interp(rs)
+    # The footstep planner keeps stepping in place after the command ends: cut at the first double
+    # support (both soles down) one step after the stop, then stand: feet held, the CoM brought to
+    # above the feet's midpoint (its standing x offset kept) on a smooth step over settle_s.
+    down = (ls[:, 2] <= 1e-9) & (rs[:, 2] <= 1e-9) & (grid >= t_stop + T)
+    i_end = int(np.argmax(down)) if np.any(down) else len(grid) - 1
+    n_settle = int(round(settle_s / dt))
+    grid = np.arange(i_end + 1 + n_settle) * dt
+    ls = np.vstack([ls[:i_end + 1], np.repeat(ls[i_end:i_end + 1], n_settle, axis=0)])
+    rs = np.vstack([rs[:i_end + 1], np.repeat(rs[i_end:i_end + 1], n_settle, axis=0)])
+    c_end = com[i_end].copy()
+    c_goal = c_end.copy()
+    c_goal[:2] = 0.5 * (ls[-1, :2] + rs[-1, :2]) + [com[0, 0] - 0.5 * (l0[0] + r0[0]), 0.0]
+    s_ = smooth01(np.arange(1, n_settle + 1) / n_settle)[:, None]
+    com = np.vstack([com[:i_end + 1], c_end + (c_goal - c_end) * s_])
+    return grid, com, ls, rs
 
 
 def _kick_pattern(c: dict, dt: float, half: float, com_h: float):
