@@ -121,3 +121,24 @@ def test_against_movement_primitives_library(demos):
     assert np.all(rms(y_ref, d["qm"]) < 1.0)
     assert np.all(rms(y, d["qm"]) < 1.0)
     assert np.all(rms(y, y_ref) < 1.0)
+
+
+def test_bvh_written_by_the_generator_reads_back_through_bvhio(tmp_path, demos):
+    """BVH out (generator) and in (bvhio): the points and the mapped angles come back (6-decimal
+    text: positions within 1e-5 m, angles within 1e-3 rad)."""
+    from nao_gait_nodes.learning import bvh
+    d = demos["kick"]
+    q, t = d["q"][::6], d["t"][::6]
+    pel = sk.human_pelvis(d["torso"][::6])
+    path = bvh.write_demo(tmp_path / "kick.bvh", t, q, pel)
+    tb, pts = bvh.read_points(path)
+    assert len(tb) == len(q) and tb[1] == pytest.approx(t[1] - t[0], abs=1e-6)
+    ref = sk.skeleton_points(q, pel)
+    for name in pts:
+        assert np.max(np.abs(pts[name] - ref[name])) < 1e-5, name
+    assert np.max(np.abs(mp.angles_from_points(pts) - q)) < 1e-3
+    bad = tmp_path / "hips_only.bvh"       # a valid BVH without the legs
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n"
+                   "  End Site\n  {\n    OFFSET 0 0 10\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.033333\n0 0 0\n")
+    with pytest.raises(ValueError, match="lacks joints"):
+        bvh.read_points(bad)

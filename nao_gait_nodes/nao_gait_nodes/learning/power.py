@@ -164,10 +164,11 @@ class Power:
         n = int(c["rollouts_per_iteration"])
         phis = [self.explore(self.k, j) for j in range(n)]
         results = executor.map(rollout, [self.task(self.w + p) for p in phis])
-        for p, r in zip(phis, results):
-            self.sampler.append({"phi": p, "R": r["R"], "Rt": usable_return(r["R"], c)})
+        new = [{"phi": p, "R": r["R"], "Rt": usable_return(r["R"], c)} for p, r in zip(phis, results)]
+        self.sampler.extend(new)
         self.sampler.sort(key=lambda s: -s["Rt"])
         self.sampler = self.sampler[:int(c["importance_samples"])]
+        entered = any(any(s is x for s in self.sampler) and x["Rt"] > 0 for x in new)
         den = sum(s["Rt"] for s in self.sampler)
         w_old = self.w.copy()
         if den > 0:
@@ -182,7 +183,9 @@ class Power:
                "change": change}
         self.history.append(rec)
         self.k += 1
-        self.converged = change < float(c["converged_tol"])
+        # w_{k+1} ≈ w_k counts only after a rollout that entered the sampler (a rejected one leaves w as is)
+        rec["entered_sampler"] = entered
+        self.converged = entered and change < float(c["converged_tol"])
         self.save()
         return rec
 
