@@ -20,7 +20,8 @@ def test_rewards_as_the_thesis_states_them():
     assert P.rewards(False, False, (0, 0), (0, 0), CFG)["R_joint"] == -10000
     # negative returns made usable: shifted by the offset, clamped at 0
     assert P.usable_return(-20000.0, CFG) == 0.0
-    assert P.usable_return(300.0, CFG) == pytest.approx(20300.0)
+    assert P.usable_return(-10000.0 + 50.0, CFG) == pytest.approx(50.0)     # a fall: almost no weight
+    assert P.usable_return(300.0, CFG) == pytest.approx(10300.0)
 
 
 def test_power_iteration_update_and_resume(tmp_path):

@@ -81,7 +81,7 @@ def step_duration_key(gait: str) -> tuple:
 
 
 def default_step_duration(gait: str) -> float:
-    if gait == "zmp_preview":
+    if gait in ("zmp_preview", "dmp"):     # dmp: its demonstrations step with the footstep planner's T
         return float(load_config("footsteps")["step_duration_s"])
     return float(load_config(gait)["step_duration_s"])
 

@@ -94,14 +94,17 @@ gait:
 # ---------------------------------------------------------------- PoWER (power.py)
 power:
   primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)
-  iterations: 12                # budget (the measured run: see README); stops earlier on convergence
+  iterations: 30                # budget (the measured run: see README); stops earlier on convergence
   sigma: 5.0                    # ASSUMPTION: exploration std of phi [rad/s^2 of the forcing term], divided per joint by |y_g - y_0| (power.py)
   mu: 0.0                       # phi ~ N(mu, sigma^2) (thesis)
   rollouts_per_iteration: 1     # thesis: one; more are an extension, evaluated concurrently by the executor
   importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)
   sigma_decay: 0.95             # ASSUMPTION: exploration shrinks per iteration (Kober & Peters anneal it)
   converged_tol: 1.0e-3         # stop when |w_{k+1} - w_k| / |w_k| is below this
-  reward_offset: 20000.0        # R used in the update = R + offset (> 0): see power.py
+  # R~ = max(0, R + offset) in the update (PoWER needs R~ >= 0), see power.py. ASSUMPTION: 10000 =
+  # one fall's penalty, so a fallen rollout weighs ~0 and one beyond the joint ranges 0 (measured:
+  # with 20000 falls kept half the weight of walks and 12 iterations ended worse, R 332.9 -> 312.3)
+  reward_offset: 10000.0
   k_sideward: 1000.0            # R_sideward = k * d_sideward [1/m] (ASSUMPTION: thesis gives no k)
   k_x_offset: 1000.0            # R_x_offset = -k |x_f - x_0| beyond 0.01 m
   k_y_offset: 0.0               # sideward walking: y is the goal direction, its offset is the distance (see power.py)

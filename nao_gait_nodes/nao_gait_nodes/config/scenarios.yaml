@@ -13,6 +13,7 @@ commands:
   zmp_preview: {forward: 0.10, sideward: 0.05}
   lipm3d: {forward: 0.15, sideward: 0.05}
   walk2014: {forward: 0.15, sideward: 0.05}
+  dmp: {forward: 0.0, sideward: 0.0}   # the learned primitives ignore the command (scenario `learned`)
 
 command_at_s: 0.5        # the robot stands this long before the command (as tests/test_gaits_walk.py)
 
@@ -36,6 +37,11 @@ scenarios:
     speed_scale: 0.5       # the gait's forward command times this (slowly forward)
     duration_s: 20.0
     step_duration_s: 0.2
+    push: null
+  learned:                 # thesis "Robot execution": with --gaits dmp, its 10 straight + 20 sideward
+    direction: in_place    # steps + kick (13.6 s) and 1.4 s standing; not in scenario_order
+    duration_s: 15.0
+    step_duration_s: null
     push: null
   push:                    # thesis: "Time for disturbance (pushing) rejection"; a lateral push
     direction: forward     # while walking forward, on the torso (Honda §V: lateral push while

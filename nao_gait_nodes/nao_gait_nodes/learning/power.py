@@ -20,8 +20,8 @@ Per iteration k (the thesis: "a single rollout with stochastic exploration on we
 
 Negative returns: PoWER weighs explorations by their returns like probabilities, so it needs
 R̃ ≥ 0; the thesis's rewards are mostly negative. Here R̃ = max(0, R + reward_offset) with the
-offset (config, 20000 = the two −10000 penalties) making every rollout that neither fell nor left
-the joint ranges positive, and a fallen one smaller (ASSUMPTION; the thesis does not say).
+offset (config, 10000 = one fall's penalty): a rollout that walked weighs ~10000 + its sideward
+reward, a fallen one ~0 and one beyond the joint ranges 0 (ASSUMPTION; the thesis does not say).
 
 ``rollouts_per_iteration`` > 1 (an extension, default 1 = the thesis) draws that many explorations
 around w_k per iteration and evaluates them concurrently through
