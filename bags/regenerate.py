@@ -3,7 +3,7 @@
 
     source ros_ws/env.sh && python bags/regenerate.py [NAME ...] [--domain N]
 
-NAME: standing, push_standing, walk_zmp (default: all). Each bag is recorded into a
+NAME: standing, push_standing, walk_zmp, walk_dmp (default: all). Each bag is recorded into a
 temporary folder, checked (every stamped stream holds exactly the samples a run of that
 sim duration publishes, each once, on the sample grid; the bridge's last /diagnostics
 ``published_*`` counts equal the bag's counts; no lockstep resend or timeout; /events
@@ -78,6 +78,8 @@ SCENARIOS = {
     "push_standing": {"duration_s": 2.5, "push": PUSH, "walk": False, "fast": False,
                       "topics": ["/clock", *MID, *SLOW, "/events", "/diagnostics"]},
     "walk_zmp": {"duration_s": 2.0, "push": None, "walk": True, "topics": WALK_TOPICS},
+    # the learned primitives (issue #10): the first 2 s of the thesis's scenario (standing, first steps)
+    "walk_dmp": {"duration_s": 2.0, "push": None, "walk": True, "topics": WALK_TOPICS, "gait": "dmp"},
 }
 
 
@@ -85,7 +87,7 @@ def float_list(values) -> str:
     return "[" + ",".join(repr(float(v)) for v in values) + "]"
 
 
-def bridge_args(duration_s: float, push, walk: bool, fast: bool = True):
+def bridge_args(duration_s: float, push, walk: bool, fast: bool = True, gait: str = "zmp_preview"):
     a = [ROS2, "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "mode:=lockstep",
          "-p", "lockstep_wait_topic:=/gait/reference", "-p", "lockstep_timeout_s:=20.0",
          # the pacer waits until every subscriber is matched: no resend needed, and a resend
@@ -93,7 +95,7 @@ def bridge_args(duration_s: float, push, walk: bool, fast: bool = True):
          "-p", f"lockstep_resend_s:={15.0 if not walk else 0.5}",
          "-p", f"duration_s:={float(duration_s)!r}"]
     if walk:
-        a += ["-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer", "-p", "controller_gait:=zmp_preview"]
+        a += ["-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer", "-p", f"controller_gait:={gait}"]
     if walk or not fast:
         a += ["-p", "publish_fast_streams:=false"]
     if push:
@@ -199,10 +201,12 @@ def record(name: str, sc: dict, out: Path, log_dir: Path) -> None:
             prime_recorder(sc["topics"])
             procs.start("sm", [ROS2, "run", "nao_gait_nodes", "state_manager"])
             procs.start("gait", [ROS2, "run", "nao_gait_nodes", "gait_node", "--ros-args",
-                                 "-p", "gait:=zmp_preview", "-p", f"command:={float_list(WALK_COMMAND)}"])
+                                 "-p", f"gait:={sc.get('gait', 'zmp_preview')}",
+                                 "-p", f"command:={float_list(WALK_COMMAND)}"])
             wait_subscribed({"state_manager": ["/stabilizer/state", "/gait/plan"],
                              "gait_planner": [*GAIT_INPUTS, "/gait/predicted_state"]})
-            bridge = procs.start("bridge", bridge_args(sc["duration_s"], sc["push"], True))
+            bridge = procs.start("bridge", bridge_args(sc["duration_s"], sc["push"], True,
+                                                       gait=sc.get("gait", "zmp_preview")))
         else:
             bridge = procs.start("bridge", bridge_args(sc["duration_s"], sc["push"], False,
                                                        sc.get("fast", True)))

@@ -39,9 +39,11 @@ BAG_CONTENT = {
     "push_standing": (2.5, ["/clock"] + MID + SLOW, ["/events", "/diagnostics"]),
     "walk_zmp": (2.0, ["/clock"] + MID + SLOW + ["/gait/plan", "/gait/reference", "/stabilizer/state"],
                  ["/gait/predicted_state", "/events", "/diagnostics"]),
+    "walk_dmp": (2.0, ["/clock"] + MID + SLOW + ["/gait/plan", "/gait/reference", "/stabilizer/state"],
+                 ["/gait/predicted_state", "/events", "/diagnostics"]),
 }
 #: the bridge may resend its t = 0 sample once in the walking graph (bags/README.md)
-RESENT_AT_START = {"walk_zmp": 1}
+RESENT_AT_START = {"walk_zmp": 1, "walk_dmp": 1}
 WALK_COMMAND = "[0.1,0.0,0.0]"
 
 
@@ -134,21 +136,21 @@ def test_comparison_fails_on_one_changed_byte():
 
 
 # ------------------------------------------------------------------ replay helpers
-def _walk_samples(topics):
-    return samples_by_step(BagReader(BAGS / "walk_zmp"), topics, DT_NS, allow_duplicates=True)
+def _walk_samples(topics, bag="walk_zmp"):
+    return samples_by_step(BagReader(BAGS / bag), topics, DT_NS, allow_duplicates=True)
 
 
 def _by_step(outputs):
     return {step_of(ns, DT_NS): data for ns, data in outputs.items()}
 
 
-def _replay_gait_node(procs, tmp_path, command: str, cycles=None):
-    rec = _walk_samples(GAIT_SENSORS + ["/gait/predicted_state", "/gait/plan"])
+def _replay_gait_node(procs, tmp_path, command: str, cycles=None, bag="walk_zmp", gait="zmp_preview"):
+    rec = _walk_samples(GAIT_SENSORS + ["/gait/predicted_state", "/gait/plan"], bag)
     schedule = lockstep_schedule(rec, rec["/gait/plan"], required=GAIT_SENSORS,
                                  optional=["/gait/predicted_state"])
     if cycles is not None:
         schedule = schedule[:cycles]
-    procs.start(["ros2", "run", "nao_gait_nodes", "gait_node", "--ros-args", "-p", "gait:=zmp_preview",
+    procs.start(["ros2", "run", "nao_gait_nodes", "gait_node", "--ros-args", "-p", f"gait:={gait}",
                  "-p", f"command:={command}"], stdout=open(tmp_path / "gait.log", "w"))
     rp = Replayer(GAIT_SENSORS + ["/gait/predicted_state"], ["/gait/plan"])
     try:
@@ -163,6 +165,15 @@ def _replay_gait_node(procs, tmp_path, command: str, cycles=None):
 # ------------------------------------------------------------------ replay: gait node
 def test_gait_node_replay_reproduces_recorded_plans(ros_domain, procs, tmp_path):
     recorded, replayed, steps = _replay_gait_node(procs, tmp_path, WALK_COMMAND)
+    assert len(steps) == expected_count(2.0, contract.PLANNER_DT_S)
+    c = compare("/gait/plan", recorded, replayed, steps)
+    assert c.identical, c.summary()
+
+
+def test_dmp_gait_node_replay_reproduces_recorded_plans(ros_domain, procs, tmp_path):
+    """The learned-primitive gait node (issue #10) answers the recorded sensors of walk_dmp with
+    the recorded plans, byte for byte."""
+    recorded, replayed, steps = _replay_gait_node(procs, tmp_path, WALK_COMMAND, bag="walk_dmp", gait="dmp")
     assert len(steps) == expected_count(2.0, contract.PLANNER_DT_S)
     c = compare("/gait/plan", recorded, replayed, steps)
     assert c.identical, c.summary()
