@@ -95,7 +95,9 @@ gait:
 power:
   primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)
   iterations: 30                # budget (the measured run: see README); stops earlier on convergence
-  sigma: 5.0                    # ASSUMPTION: exploration std of phi [rad/s^2 of the forcing term], divided per joint by |y_g - y_0| (power.py)
+  # ASSUMPTION: exploration std of phi [rad/s^2 of the forcing term], divided per joint by |y_g - y_0|
+  # (power.py). Measured: at 5.0, 6 of 7 explorations fell or left the joint ranges
+  sigma: 2.0
   mu: 0.0                       # phi ~ N(mu, sigma^2) (thesis)
   rollouts_per_iteration: 1     # thesis: one; more are an extension, evaluated concurrently by the executor
   importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)

@@ -16,7 +16,8 @@ Per iteration k (the thesis: "a single rollout with stochastic exploration on we
    around, R_i);
 4. update: w_{k+1} = w_k + Σ_i φ_i R̃_i / Σ_i R̃_i over the sampler (Kober & Peters use
    φ_i = w'_i − w_k, the exploration measured from the current weights; that form is implemented);
-5. until |w_{k+1} − w_k| / |w_k| < converged_tol, or the iteration budget is spent.
+5. until |w_{k+1} − w_k| / |w_k| < converged_tol after an accepted rollout with the sampler full,
+   or the iteration budget is spent.
 
 Negative returns: PoWER weighs explorations by their returns like probabilities, so it needs
 R̃ ≥ 0; the thesis's rewards are mostly negative. Here R̃ = max(0, R + reward_offset) with the
@@ -183,9 +184,11 @@ class Power:
                "change": change}
         self.history.append(rec)
         self.k += 1
-        # w_{k+1} ≈ w_k counts only after a rollout that entered the sampler (a rejected one leaves w as is)
+        # w_{k+1} ≈ w_k counts only once the sampler is full and after a rollout that entered it
+        # (a rejected one leaves w as it is; a half-empty sampler moves w by little for any φ)
         rec["entered_sampler"] = entered
-        self.converged = entered and change < float(c["converged_tol"])
+        full = len(self.sampler) >= int(c["importance_samples"])
+        self.converged = entered and full and change < float(c["converged_tol"])
         self.save()
         return rec
 
