@@ -102,7 +102,7 @@ power:
   rollouts_per_iteration: 1     # thesis: one; more are an extension, evaluated concurrently by the executor
   importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)
   sigma_decay: 0.95             # ASSUMPTION: exploration shrinks per iteration (Kober & Peters anneal it)
-  converged_tol: 1.0e-3         # stop when |w_{k+1} - w_k| / |w_k| is below this
+  converged_tol: 1.0e-4         # stop when |w_{k+1} - w_k| / |w_k| is below this (measured: 1e-3 is met by one sigma-2 update, after 7 rollouts)
   # R~ = max(0, R + offset) in the update (PoWER needs R~ >= 0), see power.py. ASSUMPTION: 10000 =
   # one fall's penalty, so a fallen rollout weighs ~0 and one beyond the joint ranges 0 (measured:
   # with 20000 falls kept half the weight of walks and 12 iterations ended worse, R 332.9 -> 312.3)
