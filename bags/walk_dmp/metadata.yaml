@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 13565806084
+    nanoseconds: 16075394808
   starting_time:
-    nanoseconds_since_epoch: 1797314154784681332
-  message_count: 8369
+    nanoseconds_since_epoch: 1797314498496283978
+  message_count: 8474
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -30,6 +30,28 @@ rosbag2_bagfile_information:
         type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
       message_count: 4001
     - topic_metadata:
+        name: /tf
+        type: tf2_msgs/msg/TFMessage
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: keep_last
+            depth: 100
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: ""
+      message_count: 101
+    - topic_metadata:
         name: /diagnostics
         type: diagnostic_msgs/msg/DiagnosticArray
         serialization_format: cdr
@@ -50,7 +72,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 40
+      message_count: 45
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -94,7 +116,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /gait/predicted_state
         type: trajectory_msgs/msg/MultiDOFJointTrajectory
@@ -432,9 +454,9 @@ rosbag2_bagfile_information:
   files:
     - path: walk_dmp_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797314154784681332
+        nanoseconds_since_epoch: 1797314498496283978
       duration:
-        nanoseconds: 13565806084
-      message_count: 8369
+        nanoseconds: 16075394808
+      message_count: 8474
   custom_data: ~
   ros_distro: jazzy
