@@ -35,7 +35,7 @@ def figures(log, gait) -> dict:
     for n in gait.segment_samples:
         edges.append(edges[-1] + (n - 1) * gait.dt)
     for name, a, b in zip(gait.segment_names, edges[:-1], edges[1:]):
-        ia, ib = np.searchsorted(log.t, a), min(np.searchsorted(log.t, b), len(log.t) - 1)
+        ia, ib = (min(int(np.searchsorted(log.t, x)), len(log.t) - 1) for x in (a, b))   # a fall ends the log early
         d = log.com[ib, :2] - log.com[ia, :2]
         out["segments"][name] = {"t_s": [round(a, 3), round(b, 3)], "dx_m": round(float(d[0]), 4),
                                  "dy_m": round(float(d[1]), 4)}
