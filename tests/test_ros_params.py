@@ -20,6 +20,7 @@ NODE_FILES = [  # (module with DEFAULTS, config name)
     ("nao_sim_bridge.bridge_node", "bridge"),
     ("nao_gait_nodes.gait_node", "gait_node"),
     ("nao_gait_nodes.state_manager_node", "state_manager_node"),
+    ("mode_planner_node.node", "mode_planner_node"),
 ]
 
 

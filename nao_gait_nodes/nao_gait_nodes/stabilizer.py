@@ -19,6 +19,11 @@ Implements ``nao_sim_bridge.controller.Controller`` (reset / set_reference / upd
    soles, then τ_GR realised as ankle-angle offsets on the support foot/feet
    (δq = share·τ_GR / K_ankle: pitch for x, roll for y).
 
+Flight (a reference with ``flight`` set: the mode planner's run/hop, support "none"): while the
+FSR also shows both feet unloaded (sum below ``flight_fsr_fraction`` of m g each) there is no
+ground torque: τ_GR = 0, no ankle offsets, the whole τ_stab goes to the desired model; a load on
+either foot (touch-down, from the FSR) restores the ground torque at once.
+
 With zero error the output is exactly the plain IK of the reference.
 """
 from __future__ import annotations
@@ -127,6 +132,7 @@ class Stabilizer:
         self._share_single = float(c["torque_ratio_single"])
         self._share_double = 0.5 * float(c["torque_ratio_double"])
         self._hip_roll = float(c["support_hip_roll_rad"])
+        self._flight_load = float(c["flight_fsr_fraction"]) * self.m * self.g   # no ground torque below (flight)
         self._kx_t = tuple(float(v) for v in self._kx)
         self._kv_t = tuple(float(v) for v in self._kv)
         self.ref: Optional[Reference] = None
@@ -237,6 +243,12 @@ class Stabilizer:
         q[LEG_SLOTS["right"]] = qr
         return q
 
+    def feet_unloaded(self, fsr) -> bool:
+        """Both feet's FSR sums below flight_fsr_fraction * m g (DESIGN §7's flight test)."""
+        f = [float(v) for v in fsr]
+        lim = self._flight_load
+        return sum(f[:4]) < lim and sum(f[4:8]) < lim
+
     def _plain_ik_t(self, r, cx, cy, measured):
         """plain_ik on floats: (q_left 6-tuple, q_right 6-tuple)."""
         kin = self.kin
@@ -292,6 +304,11 @@ class Stabilizer:
         kx, kv = self._kx_t, self._kv_t
         tau_stab = (-kx[0] * dx[0] - kv[0] * dv[0], -kx[1] * dx[1] - kv[1] * dv[1])   # eq. (1)
         tau_gr, tau_virt, p_sat = self._model_zmp_t(tau_stab, r)
+        airborne = r.flight and self.feet_unloaded(frame.fsr)
+        if airborne:                 # flight: no ground torque (seed 001 eq. 15: zero in flight)
+            tau_gr = (0.0, 0.0)
+            tau_virt = (-tau_stab[0], -tau_stab[1])
+            p_sat = r.zmp
         # desired-model correction: δc̈ = g_v τ_virt/(m z0) − 2 w δċ − w² δc   (w = return rate)
         mz = self.m * self.z0
         virt_acc = (self._gv * tau_virt[0] / mz, self._gv * tau_virt[1] / mz)
@@ -327,12 +344,12 @@ class Stabilizer:
         d_pitch = min(max(-share * tau_gr[0] / K, -lim), lim)
         d_roll = min(max(share * tau_gr[1] / K, -lim), lim)
         hr = self._hip_roll
-        for s in r.ankle_feet:
+        for s in (() if airborne else r.ankle_feet):
             q[_I[s + "AnklePitch"]] += d_pitch
             q[_I[s + "AnkleRoll"]] += d_roll
             if not r.double and hr:
                 q[_I[s + "HipRoll"]] += hr if s == "L" else -hr
-        if not r.double:
+        if not r.double and not airborne:
             # the gait's own support-ankle feedback (Walk2014's gyro feedback, Plan.ankle_offset)
             s = r.ankle_feet[0]
             q[_I[s + "AnklePitch"]] += r.ankle_offset[0]
@@ -360,6 +377,7 @@ class _ScalarReference:
         self.support = float(ref.support)
         self.torso_pitch = float(ref.torso_pitch)
         self.ankle_offset = tuple(map(float, ref.ankle_offset[:2]))
+        self.flight = bool(getattr(ref, "flight", False))     # planned flight (support "none")
         self.yaw = math.atan2(math.sin(self.l_sole[3]) + math.sin(self.r_sole[3]),
                               math.cos(self.l_sole[3]) + math.cos(self.r_sole[3]))
         self.R_torso = rpy_t(0.0, self.torso_pitch, self.yaw)
