@@ -67,3 +67,5 @@ per_gait:
   # plan): stepping on the spot walked 4 s; zmp_preview's setting (kinematic) fell at 0.96 s (measured,
   # an earlier state of the planner)
   mode_planner: {axis_gain_scale: [1.0, 1.0], swing_tilt_compensation: false}
+  # dmp: the learned primitives balanced as the thesis does ("Model: Walk2014"): Walk2014's settings
+  dmp: {}
