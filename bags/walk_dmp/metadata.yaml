@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 16075394808
+    nanoseconds: 7213320762
   starting_time:
-    nanoseconds_since_epoch: 1797314498496283978
-  message_count: 8474
+    nanoseconds_since_epoch: 1797315254009217870
+  message_count: 8442
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 45
+      message_count: 24
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -226,7 +226,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /joint_states_5ms
         type: sensor_msgs/msg/JointState
@@ -248,7 +248,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/cells_20ms
         type: sensor_msgs/msg/JointState
@@ -270,7 +270,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/cells_5ms
         type: sensor_msgs/msg/JointState
@@ -292,7 +292,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/left_20ms
         type: geometry_msgs/msg/WrenchStamped
@@ -314,7 +314,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/left_5ms
         type: geometry_msgs/msg/WrenchStamped
@@ -336,7 +336,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/fsr/right_20ms
         type: geometry_msgs/msg/WrenchStamped
@@ -358,7 +358,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/fsr/right_5ms
         type: geometry_msgs/msg/WrenchStamped
@@ -380,7 +380,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /sensors/imu_20ms
         type: sensor_msgs/msg/Imu
@@ -402,7 +402,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-      message_count: 102
+      message_count: 101
     - topic_metadata:
         name: /sensors/imu_5ms
         type: sensor_msgs/msg/Imu
@@ -424,7 +424,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-      message_count: 402
+      message_count: 401
     - topic_metadata:
         name: /stabilizer/state
         type: trajectory_msgs/msg/MultiDOFJointTrajectory
@@ -446,7 +446,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
-      message_count: 402
+      message_count: 401
   compression_format: ""
   compression_mode: ""
   relative_file_paths:
@@ -454,9 +454,9 @@ rosbag2_bagfile_information:
   files:
     - path: walk_dmp_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797314498496283978
+        nanoseconds_since_epoch: 1797315254009217870
       duration:
-        nanoseconds: 16075394808
-      message_count: 8474
+        nanoseconds: 7213320762
+      message_count: 8442
   custom_data: ~
   ros_distro: jazzy
