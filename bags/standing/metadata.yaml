@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4932688379
+    nanoseconds: 4002775105
   starting_time:
-    nanoseconds_since_epoch: 1797312005393295634
-  message_count: 31426
+    nanoseconds_since_epoch: 1797315202151031009
+  message_count: 31425
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 5
+      message_count: 4
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
     - path: standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797312005393295634
+        nanoseconds_since_epoch: 1797315202151031009
       duration:
-        nanoseconds: 4932688379
-      message_count: 31426
+        nanoseconds: 4002775105
+      message_count: 31425
   custom_data: ~
   ros_distro: jazzy

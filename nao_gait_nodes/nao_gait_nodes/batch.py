@@ -42,10 +42,16 @@ class WalkLog:
     effort: np.ndarray         # (n, 26) servo torques [N m]
     q_err: np.ndarray          # (n, 26) joint target - measured position [rad]
     q_cmd: np.ndarray          # (n, 26) joint targets sent to the servos [rad]
+    joint_vel: np.ndarray      # (n, 26) measured joint velocities [rad/s]
     fallen: Optional[float]
     command: np.ndarray        # (3,)
     wall_s: float = 0.0
     scenario: dict = field(default_factory=dict)
+    #: the servo model of the run (sim.servos, model/motors.py), per joint in JOINT_NAMES order:
+    #: torque ceiling tau_s [N m] and speed w_0 [rad/s] of the torque-speed line
+    servo_tau_s: Optional[np.ndarray] = None
+    servo_w0: Optional[np.ndarray] = None
+    motor_model: str = ""
     #: (n, 2) vertical contact force of the left / right foot [N] (= the foot's FSR sum while no
     #: cell saturates at 25 N; what the flight test of DESIGN §7 needs below 5 % of m g)
     foot_force: Optional[np.ndarray] = None
@@ -75,6 +81,12 @@ def _check_scenario(sc: dict) -> dict:
         raise ValueError(f"scenario command must be (vx, vy, wz), got {sc['command']!r}")
     if not (float(sc["duration_s"]) > 0):
         raise ValueError(f"scenario duration_s must be > 0, got {sc['duration_s']!r}")
+    sched = sc.get("command_changes")
+    if sched is not None:
+        rows = np.asarray(sched, dtype=float)
+        if rows.ndim != 2 or rows.shape[1] != 4 or not np.all(np.isfinite(rows)) or np.any(np.diff(rows[:, 0]) < 0):
+            raise ValueError("scenario command_changes must be rows [t_s, vx, vy, wz] with increasing t_s, "
+                             f"got {sched!r}")
     p = sc.get("push")
     if p is not None:
         for k in ("t_s", "body", "force_N", "duration_s"):
@@ -116,13 +128,16 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     every = max(1, int(cfg["log_every_n"]))
     rows = {k: [] for k in ("t", "com", "com_vel", "torso_pos", "torso_rpy", "com_ref", "zmp_ref",
                             "cop", "l_sole", "r_sole", "l_sole_ref", "r_sole_ref", "support", "tau_virt",
-                            "effort", "q_err", "q_cmd", "foot_force")}
+                            "effort", "q_err", "q_cmd", "joint_vel", "foot_force")}
+    changes = [(int(round(r[0] / dt)), r[1:]) for r in (sc.get("command_changes") or [])]
     fallen = None
     pred = None
     wall0 = time.perf_counter()
     ref = None
     for k in range(n_total):
         plan = None
+        while changes and k >= changes[0][0]:          # a live command, as /cmd_vel gives it
+            planner.set_command(*changes.pop(0)[1])
         if smt.is_planner_step(k):
             plan = planner.plan(k * dt, robot_state(sim.sensor_frame()), pred)
         if k % n_sm == 0:
@@ -156,6 +171,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["effort"].append(sim.joint_efforts())
             rows["q_err"].append(cmd_out.positions - sim.joint_positions())
             rows["q_cmd"].append(cmd_out.positions)
+            rows["joint_vel"].append(sim.joint_velocities())
             rows["foot_force"].append([sim.foot_wrench("left")[0], sim.foot_wrench("right")[0]])
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
@@ -166,8 +182,13 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     close = getattr(planner.gait, "close", None)
     if close:
         close()
+    from nao_sim_bridge import contract
+    lead = {contract.COUPLED_JOINT[0]: contract.COUPLED_JOINT[1]}
+    sv = [sim.servos[lead.get(j, j)] for j in contract.JOINT_NAMES]
     return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc,
-                   gait_history=list(hist) if hist is not None else None, **arr)
+                   gait_history=list(hist) if hist is not None else None,
+                   servo_tau_s=np.array([x.tau_s for x in sv]), servo_w0=np.array([x.w_0 for x in sv]),
+                   motor_model=sim.motor_model, **arr)
 
 
 def main(argv=None) -> None:
