@@ -27,7 +27,6 @@ import numpy as np
 import yaml
 
 from nao_sim_bridge import contract
-from nao_gait_nodes import kinematics_jit
 from nao_gait_nodes.footsteps import load_config
 
 SIDES = ("left", "right")
@@ -195,13 +194,6 @@ class LegKinematics:
         self._iters = int(self.cfg["yaw_residual_iterations"])
         self._lead = self.cfg["hyp_leader"]
         self._follow = "right" if self._lead == "left" else "left"
-        # compiled copies (kinematics_jit; the methods below are the reference, same results)
-        self.jit = kinematics_jit.ENABLED
-        self._fk_args = {k: (*self._hip_t[k], *self._axis_t[k], self.l1, self.l2, self.foot_h)
-                         for k in SIDES}
-        self._ik_args = (self._hip_t[self._lead], self._axis_t[self._lead], self._nx_t[self._lead],
-                         self._hip_t[self._follow], self._axis_t[self._follow], self.l1, self.l2,
-                         self.foot_h, self._reach_max, self._min_knee, self._tol, self._iters)
 
     # ---------------------------------------------------------------- FK
     def fk(self, side: str, q6) -> Tuple[np.ndarray, np.ndarray]:
@@ -212,12 +204,6 @@ class LegKinematics:
 
     def fk_t(self, side: str, q0: float, q1: float, q2: float, q3: float, q4: float, q5: float):
         """fk on floats: (position 3-tuple, rotation 9-tuple)."""
-        if self.jit:
-            return kinematics_jit.fk(*self._fk_args[side], q0, q1, q2, q3, q4, q5)
-        return self.fk_t_ref(side, q0, q1, q2, q3, q4, q5)
-
-    def fk_t_ref(self, side: str, q0: float, q1: float, q2: float, q3: float, q4: float, q5: float):
-        """fk_t in readable Python (the reference of kinematics_jit.fk)."""
         R = _post_ry(_post_rx(_raxis(self._axis_t[side], q0), q1), q2)
         px, py, pz = self._hip_t[side]
         l1, l2, fh = self.l1, self.l2, self.foot_h
@@ -309,16 +295,6 @@ class LegKinematics:
 
     def ik_t(self, l_pose, r_pose, clamp: bool = False):
         """ik on floats: poses as (3-tuple, 9-tuple); returns (q_left 6-tuple, q_right 6-tuple, residual)."""
-        if self.jit:
-            (pl, Rl), (pf, Rf) = (l_pose, r_pose) if self._lead == "left" else (r_pose, l_pose)
-            q_lead, qf, delta, ok = kinematics_jit.ik(*self._ik_args, pl, Rl, pf, Rf, bool(clamp))
-            if ok:
-                return (q_lead, qf, delta) if self._lead == "left" else (qf, q_lead, delta)
-            # out of reach: the reference raises the ValueError with its message
-        return self.ik_t_ref(l_pose, r_pose, clamp)
-
-    def ik_t_ref(self, l_pose, r_pose, clamp: bool = False):
-        """ik_t in readable Python (the reference of kinematics_jit.ik)."""
         lead, follow = self._lead, self._follow
         pl, Rl = l_pose if lead == "left" else r_pose
         pf, Rf = r_pose if lead == "left" else l_pose
