@@ -8,7 +8,8 @@ Baseline: raw ``mujoco.mj_step`` of nao_v6.xml at 0.5 ms (the physical limit of 
 
 * ``batch``: the batch runner (planner + state manager + stabilizer + NaoSim, one process,
   ``nao_gait_nodes.batch.run_scenario``, zmp_preview forward 0.1 m/s) as sim s / wall s and as
-  a fraction of raw; the per-step cost of its parts beside it.
+  a fraction of raw, and its CPU time per step against raw mj_step's (less disturbed by the
+  load of a shared machine); the per-step cost of its parts beside it.
 * ``thesis``: elapse time of the thesis's forward runs (20 s per gait; Simscape 84.29 / 59.84 /
   49.52 s) in batch mode, one after the other in this process, and the ratio to Simscape's.
 * ``executor``: the same three runs plus the ZMP sideward run through
@@ -51,6 +52,22 @@ def rtf_raw(sim_s: float) -> float:
     return raw(sim_s)
 
 
+def raw_mj_step_cpu_us(n: int = 4000) -> float:
+    """CPU time of one raw mj_step of nao_v6.xml at 0.5 ms (process_time, best of 3)."""
+    from nao_sim_bridge.model import MODEL_XML
+    m = mujoco.MjModel.from_xml_path(str(MODEL_XML))
+    m.opt.timestep = 0.0005
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.process_time()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        best = min(best, (time.process_time() - t0) / n)
+    return best * 1e6
+
+
 def per_step_us(fn, n: int = 2000) -> float:
     t0 = time.perf_counter()
     for _ in range(n):
@@ -61,10 +78,18 @@ def per_step_us(fn, n: int = 2000) -> float:
 def bench_batch(sim_s: float, raw: float, rows: list) -> None:
     from nao_gait_nodes.batch import run_scenario
     from nao_sim_bridge.sim import NaoSim
+    cpu0 = time.process_time()
     log = run_scenario({"command": [0.1, 0.0, 0.0], "duration_s": sim_s})
+    cpu_batch = time.process_time() - cpu0
     rtf = log.sim_s / log.wall_s
     rows.append(("batch runner (zmp_preview, 0.1 m/s)", rtf, rtf / raw, f"{log.wall_s / log.sim_s * 1e3 / 2:.0f} "
                  f"us per 0.5 ms step; fell: {log.fallen}"))
+    # the same in CPU time of this process (time.process_time): a loaded machine stretches wall
+    # time by whatever else runs, CPU time much less; run set-up included (NaoSim, configs)
+    raw_cpu_us = raw_mj_step_cpu_us()
+    batch_cpu_us = cpu_batch / (log.sim_s / 0.0005) * 1e6
+    rows.append(("batch runner, CPU time per step", float("nan"), raw_cpu_us / batch_cpu_us,
+                 f"{batch_cpu_us:.0f} us CPU per step against {raw_cpu_us:.1f} us for raw mj_step"))
     sim = NaoSim()
     q = sim.keyframe_positions("standing")
     raw_us = 0.0005 / raw * 1e6
