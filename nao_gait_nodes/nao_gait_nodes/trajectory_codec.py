@@ -29,10 +29,15 @@ from geometry_msgs.msg import Transform, Twist
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from nao_sim_bridge.contract import PLAN_FRAMES
+from nao_sim_bridge.validation import (Rejected, check_plan_arrays, check_support, check_trajectory,
+                                       load_limits)
+from nao_sim_bridge.validation import stamp_ns as _valid_stamp_ns
 
 from .gait_api import Plan, Reference
 
 _I = {name: i for i, name in enumerate(PLAN_FRAMES)}
+#: What a decoded trajectory must satisfy (nao_sim_bridge/config/validation.yaml).
+LIMITS = load_limits()
 _NAN2 = (math.nan, math.nan)
 
 
@@ -109,13 +114,8 @@ def plan_to_msg(plan: Plan, answered_t_s: float) -> MultiDOFJointTrajectory:
 
 
 def _check(msg) -> None:
-    if list(msg.joint_names) != list(PLAN_FRAMES):
-        raise ValueError(f"trajectory joint_names must be {list(PLAN_FRAMES)}, got {list(msg.joint_names)}")
-    if not msg.points:
-        raise ValueError("trajectory has no points")
-    for p in msg.points:
-        if len(p.transforms) != len(PLAN_FRAMES) or len(p.velocities) != len(PLAN_FRAMES):
-            raise ValueError(f"trajectory point needs {len(PLAN_FRAMES)} transforms and velocities")
+    """Layout, lengths, no inf, limits (validation.check_trajectory); raises Rejected (a ValueError)."""
+    check_trajectory(msg, PLAN_FRAMES, LIMITS, allow_nan=True)
 
 
 def _fields(msg):
@@ -139,11 +139,17 @@ def _fields(msg):
         ls, rs = tf[_I["l_sole"]].translation, tf[_I["r_sole"]].translation
         l[i] = (ls.x, ls.y, ls.z, ph.y)
         r[i] = (rs.x, rs.y, rs.z, ph.z)
-    for name, arr in (("com", com), ("l_sole", l), ("r_sole", r), ("zmp", zmp), ("phase", sup)):
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"trajectory frame {name} holds NaN/inf")
-    if not np.all(np.isfinite(t)):
-        raise ValueError("trajectory sample times hold NaN/inf")
+    check_plan_arrays({"com": com, "l_sole": l, "r_sole": r, "zmp": zmp, "support": sup,
+                       "torso_pitch": pitch, "sample time": t},
+                      {"com velocity": com_vel, "zmp_ref": zmp_ref, "dcm": dcm, "ankle_offset": ankle})
+    check_support(sup)
+    if n > 1 and np.any(np.diff(t) <= 0):
+        raise Rejected("bad_times", "sample times must increase strictly")
+    t_stamp = _valid_stamp_ns(msg) * 1e-9
+    horizon = float(LIMITS["trajectory_horizon_max_s"])
+    if abs(t[0] - t_stamp) > horizon or abs(t[-1] - t_stamp) > horizon:
+        raise Rejected("stamp_out_of_window", f"sample times {t[0]:.6f}..{t[-1]:.6f} s more than "
+                       f"{horizon} s from the stamp {t_stamp:.6f} s")
     return t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle
 
 
@@ -192,15 +198,13 @@ def stabilizer_state_to_msg(state: dict, t_s: float) -> MultiDOFJointTrajectory:
 
 
 def stabilizer_state_from_msg(msg) -> dict:
-    if list(msg.joint_names) != ["com_correction"] or len(msg.points) != 1:
-        raise ValueError("stabilizer state must be one point of frame com_correction")
+    check_trajectory(msg, ["com_correction"], LIMITS)
+    if len(msg.points) != 1 or len(msg.points[0].accelerations) != 1:
+        raise Rejected("wrong_length", "stabilizer state must be one point of frame com_correction "
+                       "with one acceleration")
     p = msg.points[0]
     tr, v, a = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear
-    out = {"dc": np.array([tr.x, tr.y]), "dcv": np.array([v.x, v.y]), "virt_acc": np.array([a.x, a.y])}
-    for k, val in out.items():
-        if not np.all(np.isfinite(val)):
-            raise ValueError(f"stabilizer state {k} holds NaN/inf")
-    return out
+    return {"dc": np.array([tr.x, tr.y]), "dcv": np.array([v.x, v.y]), "virt_acc": np.array([a.x, a.y])}
 
 
 # ---------------------------------------------------------------- predicted state
@@ -224,10 +228,15 @@ def predicted_to_msg(pred: dict) -> MultiDOFJointTrajectory:
 
 
 def predicted_from_msg(msg) -> dict:
-    if list(msg.joint_names) != ["com"] or len(msg.points) != 1:
-        raise ValueError("predicted state must be one point of frame com")
+    check_trajectory(msg, ["com"], LIMITS)
+    if len(msg.points) != 1 or len(msg.points[0].accelerations) != 1:
+        raise Rejected("wrong_length", "predicted state must be one point of frame com with one acceleration")
     p = msg.points[0]
     tr, v, a, q = p.transforms[0].translation, p.velocities[0].linear, p.accelerations[0].linear, \
         p.velocities[0].angular
+    if abs(q.x * 1e9 - _valid_stamp_ns(msg)) > 1e3:
+        raise Rejected("bad_times", f"predicted state for t = {q.x!r} s but stamped {_valid_stamp_ns(msg)} ns")
+    if not 0.0 <= q.y <= float(LIMITS["trajectory_horizon_max_s"]):
+        raise Rejected("out_of_limits", f"predicted state virt_dt_s = {q.y!r}")
     return {"t_s": q.x, "com": np.array([tr.x, tr.y, tr.z]), "com_vel": np.array([v.x, v.y, v.z]),
             "virt_acc": np.array([a.x, a.y]), "virt_dt_s": q.y}
