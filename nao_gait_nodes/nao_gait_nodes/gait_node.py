@@ -23,7 +23,11 @@ from nao_sim_bridge.config_util import package_config
 from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
-from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_node, sensor_frame,
+from nao_sim_bridge import contract
+from nao_sim_bridge.validation import (check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
+                                       load_limits)
+
+from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, sensor_frame,
                         step_index)
 from .sync import StampSync
 from .tiers import PlannerTier, robot_state
@@ -47,26 +51,70 @@ class GaitNode(Node):
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
-        self.tier = PlannerTier(p["gait"], optional_yaml(p["gait_config"]), p["command"], p["command_at_s"])
+        if not p["prediction_timeout_s"] > 0:
+            raise ValueError(f"parameter prediction_timeout_s must be > 0, got {p['prediction_timeout_s']}")
+        self.limits = load_limits()
+        self.window_steps = int(round(self.limits["stamp_window_s"] * 1e9 / self.dt_ns))
         self.l0, self.r0 = keyframe_soles(p["keyframe"])
+        self._reset_state()
+        self.reset_seen = 0
         self.pub_plan = contract_publisher(self, "/gait/plan")
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
-                                    f"gait_planner {p['gait']} (20 ms tier)", 0.02)
-        self.sync = StampSync(INPUTS)
+                                    f"gait_planner {p['gait']} (20 ms tier)", 0.02,
+                                    contract_publisher(self, "/events"))
         for name in INPUTS:
             contract_subscription(self, name, lambda m, n=name: self._on_input(n, m))
         contract_subscription(self, "/gait/predicted_state", self._on_predicted)
         contract_subscription(self, "/cmd_vel", self._on_cmd_vel)
+        contract_subscription(self, "/events", self._on_event)
+        self.create_timer(0.1, self._check_prediction_wait)
+        self.get_logger().info(f"gait planner up: gait={p['gait']} lockstep={p['lockstep']}")
+
+    def _reset_state(self) -> None:
+        p = self.p
+        self.tier = PlannerTier(p["gait"], optional_yaml(p["gait_config"]), p["command"], p["command_at_s"])
+        self.sync = StampSync(INPUTS)
         self.samples = []       # [(step, SensorFrame)] waiting for their prediction
         self.predicted = {}     # step -> prediction dict
         self.started = False
         self.last_k = -1        # last sample planned
         self.last_plan = None   # its message, repeated if the sample is resent
-        self.get_logger().info(f"gait planner up: gait={p['gait']} lockstep={p['lockstep']}")
+        self.waiting_since = None
+
+    def _on_event(self, msg) -> None:
+        """Follow a bridge reset (its ``reset`` event with a new reset_id): start over."""
+        rid = reset_id(msg)
+        if rid is not None and rid > self.reset_seen:
+            self.reset_seen = rid
+            self._reset_state()
+            self.get_logger().info(f"bridge reset {rid}: gait planner restarts")
+
+    def _check_input(self, name: str, msg) -> None:
+        lim = self.limits
+        if name == "/joint_states_20ms":
+            check_joint_state(msg, contract.JOINT_NAMES, ("position", "velocity", "effort"),
+                              float(lim["joint_value_abs_max"]), name)
+        elif name == "/sensors/imu_20ms":
+            check_imu(msg, lim)
+        else:
+            check_fsr_cells(msg, contract.FSR_CELLS, lim)
+
+    def _check_prediction_wait(self) -> None:
+        """Lockstep: a planner start that waited prediction_timeout_s plans without a prediction."""
+        w = self.waiting_since
+        if w is None or not self.samples or self.samples[0][0] != w[0]:
+            return
+        if time.monotonic() - w[1] < self.p["prediction_timeout_s"]:
+            return
+        self.diag.count("predictions_lost")
+        self.diag.event("prediction_lost", f"no valid prediction for t={w[0] * self.dt_ns * 1e-9:.3f} s within "
+                        f"{self.p['prediction_timeout_s']} s: planning without it")
+        self._process(skip_wait_for=w[0])
 
     def _on_input(self, name: str, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns)
+            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            self._check_input(name, msg)
         except ValueError as e:
             self.diag.reject(name, e)
             return
@@ -83,8 +131,11 @@ class GaitNode(Node):
 
     def _on_predicted(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns)
-            self.predicted[k] = tc.predicted_from_msg(msg)
+            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            pred = tc.predicted_from_msg(msg)
+            if k <= self.last_k:
+                return                          # for a start already planned (a repeat)
+            self.predicted[k] = pred
         except ValueError as e:
             self.diag.reject("/gait/predicted_state", e)
             return
@@ -92,17 +143,22 @@ class GaitNode(Node):
 
     def _on_cmd_vel(self, msg) -> None:
         v = (msg.linear.x, msg.linear.y, msg.angular.z)
-        if not all(math.isfinite(x) for x in v):
-            self.diag.reject("/cmd_vel", ValueError(f"non-finite command {v}"))
+        try:
+            check_cmd_vel(*v, self.limits)
+        except ValueError as e:
+            self.diag.reject("/cmd_vel", e)
             return
         self.tier.set_command(*v)
 
-    def _process(self) -> None:
+    def _process(self, skip_wait_for: int = -1) -> None:
         while self.samples:
             k, frame = self.samples[0]
             pred = self.predicted.pop(k, None)
-            if self.started and pred is None and self.p["lockstep"]:
+            if self.started and pred is None and self.p["lockstep"] and k != skip_wait_for:
+                if self.waiting_since is None or self.waiting_since[0] != k:
+                    self.waiting_since = (k, time.monotonic())
                 return                          # wait for the state manager's prediction
+            self.waiting_since = None
             self.samples.pop(0)
             self.last_k = k
             for old in [s for s in self.predicted if s < k]:

@@ -110,6 +110,7 @@ class Stabilizer:
                      -1: (sole["heel_x"] + mg, sole["toe_x"] - mg, -sole["outer_y"] + mg, -sole["inner_y"] - mg)}
         self._alpha = 1.0 - math.exp(-2 * math.pi * float(c["gyro_lowpass_hz"]) * self.dt)
         self.ref: Optional[Reference] = None
+        self._safe = None
         self.status = {}
         self._q = np.zeros(26)
         self._hold = np.zeros(26)
@@ -130,7 +131,16 @@ class Stabilizer:
 
     def set_reference(self, reference: Reference) -> None:
         self.ref = reference
+        self._safe = None             # a reference from the tiers ends a safe stand
         self._n = 0                   # new reference: recompute the IK at the next step
+
+    def safe_stand(self, t_s: float) -> None:
+        """The tiers above stopped answering: track :class:`SafeStand` from the last reference
+        (finish the step, then double support) until :meth:`set_reference` is called again."""
+        if self.ref is not None:
+            from .safe_stand import SafeStand
+            self._safe = SafeStand(self.ref, t_s, float(self.cfg["safe_stand_land_s"]),
+                                   float(self.cfg["safe_stand_shift_s"]))
 
     # ------------------------------------------------------------------ pieces (testable)
     def inclination_error(self, torso_quat, gyro, desired_pitch: float = 0.0):
@@ -244,6 +254,8 @@ class Stabilizer:
 
     # ------------------------------------------------------------------ the 0.5 ms step
     def update(self, frame: SensorFrame) -> JointCommand:
+        if self._safe is not None:
+            self.ref = self._safe.reference(frame.t_s)
         ref = self.ref
         if ref is None:
             return JointCommand(self._hold.copy())

@@ -15,13 +15,14 @@ from __future__ import annotations
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from nao_sim_bridge.config_util import package_config
 from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
-from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, run_node, step_index
+from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, step_index
 from .tiers import StateManagerTier
 
 DEFAULTS = package_config(__file__, "state_manager_node")
@@ -34,27 +35,77 @@ class StateManagerNode(Node):
         self.dt_ns = int(round(p["physics_dt_s"] * 1e9))
         if self.dt_ns <= 0:
             raise ValueError(f"physics_dt_s must be > 0, got {p['physics_dt_s']}")
-        self.tier = StateManagerTier(optional_yaml(p["state_manager_config"]), p["dt_s"],
-                                     p["planner_dt_s"], p["physics_dt_s"])
         if p["tick_topic"] != "/stabilizer/state":
             raise ValueError(f"tick_topic {p['tick_topic']!r} not supported (use /stabilizer/state)")
+        for name in ("plan_timeout_s", "planner_lost_s"):
+            if not p[name] > 0:
+                raise ValueError(f"parameter {name} must be > 0, got {p[name]}")
+        if p["plans_lost_max"] < 1:
+            raise ValueError(f"parameter plans_lost_max must be >= 1, got {p['plans_lost_max']}")
+        from nao_sim_bridge.validation import load_limits
+        self.window_steps = int(round(load_limits()["stamp_window_s"] * 1e9 / self.dt_ns))
+        self._reset_state()
+        self.reset_seen = 0    # the bridge's start is reset 0
+        # listen before announcing the answer topic: the bridge starts once it sees a publisher
+        contract_subscription(self, "/gait/plan", self._on_plan)
+        contract_subscription(self, "/stabilizer/state", self._on_tick)
+        contract_subscription(self, "/events", self._on_event)
+        self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
+                                    "state_manager (5 ms tier)", p["dt_s"], contract_publisher(self, "/events"))
+        self.pub_pred = contract_publisher(self, "/gait/predicted_state")
+        self.pub_ref = contract_publisher(self, "/gait/reference")
+        self.create_timer(0.1, self._check_plan_wait)
+        self.get_logger().info(f"state manager up: {p['dt_s']*1e3:g} ms, lockstep={p['lockstep']}")
+
+    def _reset_state(self) -> None:
+        p = self.p
+        self.tier = StateManagerTier(optional_yaml(p["state_manager_config"]), p["dt_s"],
+                                     p["planner_dt_s"], p["physics_dt_s"])
         self.plans = {}        # step -> Plan
         self.ticks = []        # [(step, stabilizer state)] in arrival order
         self.have_plan = False
         self.last_k = -1       # last tick answered
         self.last_answer = None  # (reference msg, predicted msg or None) of last_k, for a resent tick
-        # listen before announcing the answer topic: the bridge starts once it sees a publisher
-        contract_subscription(self, "/gait/plan", self._on_plan)
-        contract_subscription(self, "/stabilizer/state", self._on_tick)
-        self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
-                                    "state_manager (5 ms tier)", p["dt_s"])
-        self.pub_pred = contract_publisher(self, "/gait/predicted_state")
-        self.pub_ref = contract_publisher(self, "/gait/reference")
-        self.get_logger().info(f"state manager up: {p['dt_s']*1e3:g} ms, lockstep={p['lockstep']}")
+        self.waiting_since = None   # (tick, wall time) a planner-boundary tick began waiting for its plan
+        self.lost_in_row = 0
+        self.last_plan_k = -1  # stamp (step) of the newest plan taken
+        self.planner_lost = False
+
+    def _on_event(self, msg) -> None:
+        """The tiers follow a bridge reset (its ``reset`` event with a new reset_id)."""
+        rid = reset_id(msg)
+        if rid is not None and rid > self.reset_seen:
+            self.reset_seen = rid
+            self._reset_state()
+            self.get_logger().info(f"bridge reset {rid}: state manager restarts")
+
+    def _check_plan_wait(self) -> None:
+        """Lockstep: a tick that waited plan_timeout_s for its plan goes on with the last good one."""
+        w = self.waiting_since
+        if w is None or not self.ticks or self.ticks[0][0] != w[0]:
+            return
+        if time.monotonic() - w[1] < self.p["plan_timeout_s"] or not self.have_plan:
+            return
+        if self.lost_in_row >= self.p["plans_lost_max"]:
+            return                               # the planner is dead: the bridge ends the run
+        self.lost_in_row += 1
+        self.diag.count("plans_lost")
+        self.diag.event("plan_lost", f"no valid plan for t={w[0] * self.dt_ns * 1e-9:.3f} s within "
+                        f"{self.p['plan_timeout_s']} s: interpolating the last good plan "
+                        f"({self.lost_in_row} in a row)")
+        if self.lost_in_row >= self.p["plans_lost_max"]:
+            self.diag.event("planner_lost", f"{self.lost_in_row} plans lost in a row: not answering any more",
+                            level=DiagnosticStatus.ERROR)
+            return
+        self._process(skip_plan_for=w[0])
+
 
     def _on_plan(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns)
+            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            if self.last_k >= 0 and k < self.last_k - self.window_steps:
+                raise tc.Rejected("stamp_out_of_window", f"plan for t={k * self.dt_ns * 1e-9:.6f} s is "
+                                  f"older than the window before the last cycle")
             self.plans[k] = tc.plan_from_msg(msg)
         except ValueError as e:
             self.diag.reject("/gait/plan", e)
@@ -63,7 +114,7 @@ class StateManagerNode(Node):
 
     def _on_tick(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns)
+            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
             state = tc.stabilizer_state_from_msg(msg)
         except ValueError as e:
             self.diag.reject("/stabilizer/state", e)
@@ -85,26 +136,45 @@ class StateManagerNode(Node):
         self.ticks.append((k, state))
         self._process()
 
-    def _process(self) -> None:
+    def _process(self, skip_plan_for: int = -1) -> None:
         while self.ticks:
             k, stab = self.ticks[0]
             plan = None
             if self.p["lockstep"]:
                 if self.tier.is_planner_step(k):
                     plan = self.plans.pop(k, None)
-                    if plan is None:
+                    if plan is None and k != skip_plan_for:
+                        if self.waiting_since is None or self.waiting_since[0] != k:
+                            self.waiting_since = (k, time.monotonic())
                         return                   # wait for the plan that answers this sample
+                    if plan is not None:
+                        self.lost_in_row = 0
                 elif not self.have_plan:
                     return
             else:
                 # paced by the wall clock: take the newest plan that has arrived, late or not
                 ready = [s for s in self.plans if s <= k]
                 if ready:
-                    plan = self.plans.pop(max(ready))
+                    self.last_plan_k = max(ready)
+                    plan = self.plans.pop(self.last_plan_k)
+                    if self.planner_lost:
+                        self.planner_lost = False
+                        self.diag.event("planner_resumed", "plans arrive again: answering again", level=DiagnosticStatus.OK)
                 elif not self.have_plan:
                     self.ticks.pop(0)
                     continue
+                elif (k - self.last_plan_k) * self.dt_ns * 1e-9 > self.p["planner_lost_s"]:
+                    # the planner is gone: stop answering, the 0.5 ms tier brings the robot to a stand
+                    self.ticks.pop(0)
+                    self.last_k = k
+                    if not self.planner_lost:
+                        self.planner_lost = True
+                        self.diag.count("planner_lost")
+                        self.diag.event("planner_lost", f"no plan for {self.p['planner_lost_s']} s of sim "
+                                        f"time: not answering until plans arrive again", level=DiagnosticStatus.ERROR)
+                    continue
             self.ticks.pop(0)
+            self.waiting_since = None
             self.last_k = k
             for old in [s for s in self.plans if s < k]:
                 del self.plans[old]

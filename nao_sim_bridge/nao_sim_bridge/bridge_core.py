@@ -15,7 +15,12 @@ import numpy as np
 
 from . import contract
 from .controller import HoldController, JointCommand, SensorFrame
-from .validation import CommandValidator, Verdict
+from .validation import CommandValidator, RejectLog, Verdict, check_push, load_limits
+
+#: MuJoCo's own warnings that mean the simulation can no longer be trusted: the integrator's
+#: "Nan, Inf or huge value in QACC" (MuJoCo then resets mjData itself) and full contact /
+#: constraint buffers (contacts silently dropped).
+UNSTABLE_WARNINGS = ("mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL")
 
 
 def load_controller(spec: str, config: Optional[dict] = None):
@@ -63,8 +68,21 @@ class BridgeCore:
 
     def __init__(self, sim, controller=None, *, period_fast_s: float, period_mid_s: float,
                  period_slow_s: float, push_duration_s: float, keyframe: str = "standing",
-                 clamp_out_of_range: bool = True):
+                 clamp_out_of_range: bool = True, limits: Optional[dict] = None,
+                 tier_loss_s: float = 0.0):
+        """``limits``: config/validation.yaml (default: the package's); ``tier_loss_s`` > 0: when no
+        reference was queued for that much sim time after the first one, the controller is told
+        to bring the robot to a safe stand (``controller.safe_stand(t_s)``, realtime mode)."""
         self.sim = sim
+        self.limits = load_limits() if limits is None else limits
+        self.rejects = RejectLog(float(self.limits["rejected_event_period_s"]))
+        self.reject_kinds: Counter = Counter()
+        self.tier_loss_s = float(tier_loss_s)
+        self._last_ref_t: Optional[float] = None
+        self.safe_standing = False
+        import mujoco
+        self._warn_ids = [(n, int(getattr(mujoco.mjtWarning, n))) for n in UNSTABLE_WARNINGS]
+        self.unstable: Optional[str] = None
         self.controller = controller if controller is not None else HoldController()
         dt = sim.dt
         self.steps = {
@@ -109,13 +127,17 @@ class BridgeCore:
         self._external_mask[:] = False
         self._has_external = False
         self._references.clear()
+        self._last_ref_t = None
+        self.safe_standing = False
+        self.unstable = None
+        self.resets = getattr(self, "resets", -1) + 1
         self._stiffness[:] = 1.0
         self.sim.set_stiffness(self._stiffness)
         self.frame = self.sim.sensor_frame()
         q0 = self.sim.keyframe_positions(name)
         self.controller.reset(self.frame, q0)
         self.last_command = JointCommand(np.array(q0))
-        self.events.append(Event(self.t_s, "reset", {"keyframe": name}))
+        self.events.append(Event(self.t_s, "reset", {"keyframe": name, "reset_id": str(self.resets)}))
 
     # -------------------------------------------------------------- commands
     def command_targets(self, names: Sequence[str], values: Sequence[float]) -> Verdict:
@@ -141,21 +163,25 @@ class BridgeCore:
 
     def push(self, body: str, force_N: Sequence[float], duration_s: Optional[float] = None) -> None:
         """Apply ``force_N`` at ``body`` for ``duration_s`` (impulse = force x duration)."""
-        force = np.asarray(force_N, dtype=float)
         dur = self.push_duration_s if duration_s is None else float(duration_s)
-        if force.shape != (3,) or not np.all(np.isfinite(force)):
-            raise ValueError(f"push force must be 3 finite numbers, got {force_N!r}")
-        if not dur > 0:
-            raise ValueError(f"push duration must be > 0 s, got {dur}")
+        force = check_push(force_N, dur, self.limits)      # finite, |F| and impulse within limits
         self.sim.apply_push(body, force, dur)   # raises ValueError for an unknown body
         self.events.append(Event(self.t_s, "push", {
             "body": body, "force_N": " ".join(f"{x:.6g}" for x in force),
             "duration_s": f"{dur:.6g}", "impulse_Ns": " ".join(f"{x*dur:.6g}" for x in force)}))
 
-    def reject(self, topic_kind: str, reason: str) -> None:
-        """Count and record a rejected command (the simulation goes on unchanged)."""
+    def reject(self, topic_kind: str, reason: str, kind: Optional[str] = None) -> None:
+        """Count and record a rejected command (the simulation goes on unchanged). Every one is
+        counted; a ``rejected_command`` event is recorded for the first of each (topic, kind) and
+        then at most once per ``rejected_event_period_s`` of sim time (with the count suppressed)."""
         self.counts[f"{topic_kind}_rejected"] += 1
-        self.events.append(Event(self.t_s, "rejected_command", {"topic": topic_kind, "reason": reason}))
+        kind = kind or reason.split(":", 1)[0]
+        if kind:
+            self.reject_kinds[kind] += 1
+        suppressed = self.rejects.add(topic_kind, kind, self.t_s)
+        if suppressed is not None:
+            self.events.append(Event(self.t_s, "rejected_command", {
+                "topic": topic_kind, "reason": reason, "suppressed_since_last": str(suppressed)}))
 
     def _count(self, v: Verdict, topic_kind: str) -> None:
         if v.accepted:
@@ -173,6 +199,11 @@ class BridgeCore:
         """Reference samples from the 5 ms tier (objects with ``t_s``), handed to the
         controller one by one when sim time reaches each sample (zero-order hold)."""
         self._references.extend(sorted(references, key=lambda r: r.t_s))
+        self._last_ref_t = self.sim.t_s
+        if self.safe_standing:
+            self.safe_standing = False
+            self.events.append(Event(self.t_s, "tier_resumed", {
+                "reason": "/gait/reference arrives again: walking resumes"}))
 
     def schedule_push(self, t_s: float, body: str, force_N: Sequence[float]) -> None:
         """Push at the physics step that starts at ``t_s`` (deterministic, unlike a /push message)."""
@@ -206,11 +237,42 @@ class BridgeCore:
         self.step_index += 1
         self.frame = self.sim.sensor_frame()
         due = tuple(tag for tag, n in self.steps.items() if self.step_index % n == 0)
+        if "_5ms" in due:
+            self._check_sim_warnings()
+            self._check_tier_loss()
         if "_5ms" in due and not self._fallen and self.sim.fallen():
             self._fallen = True
             pos, _ = self.sim.torso_pose()
             self.events.append(Event(self.t_s, "fall", {"torso_z_m": f"{pos[2]:.4f}"}))
         return due
+
+    def _check_sim_warnings(self) -> None:
+        """MuJoCo counts its warnings in mjData.warning (cumulative, so reading them at each 5 ms
+        boundary sees every step's); a new one makes the run untrustworthy: ``unstable`` is set
+        and a ``sim_unstable`` event recorded (the node then stops or resets, never goes on)."""
+        w = self.sim.data.warning
+        for name, i in self._warn_ids:
+            n = w[i].number
+            if n:
+                w[i].number = 0
+                if self.unstable is None:
+                    self.unstable = name
+                self.events.append(Event(self.t_s, "sim_unstable", {
+                    "warning": name, "count": str(n), "dof_or_info": str(w[i].lastinfo),
+                    "reason": f"MuJoCo {name} ({n}x): the simulation state is not trustworthy"}))
+
+    def _check_tier_loss(self) -> None:
+        if (self.tier_loss_s > 0 and not self.safe_standing and self._last_ref_t is not None
+                and self.sim.t_s - self._last_ref_t > self.tier_loss_s + 1e-9):
+            hold = getattr(self.controller, "safe_stand", None)
+            self.safe_standing = True
+            if hold is not None:
+                hold(self.sim.t_s)
+            self.events.append(Event(self.t_s, "tier_lost", {
+                "reason": f"no /gait/reference for {self.sim.t_s - self._last_ref_t:.3f} s "
+                          f"(> {self.tier_loss_s} s): " + ("safe stand (finish the step, then double "
+                                                            "support)" if hold else "holding the last reference"),
+                "last_reference_t_s": f"{self._last_ref_t:.4f}"}))
 
     @property
     def fallen(self) -> bool:

@@ -33,10 +33,16 @@ from std_srvs.srv import SetBool, Trigger
 from . import contract
 from .bridge_core import BridgeCore, load_controller
 from .config_util import load_yaml, package_config
-from .ros_util import contract_publisher, contract_subscription, declare_parameters_from, run_node
+from .ros_util import (contract_publisher, contract_subscription, declare_parameters_from, msg_class,
+                       run_node)
+from .validation import Rejected, check_push, check_stamp_window, load_limits
+from .validation import stamp_ns as valid_stamp_ns
 
 DEFAULTS = package_config(__file__, "bridge")
 MODES = ("realtime", "lockstep")
+UNSTABLE_ACTIONS = ("stop", "reset")
+#: Exit status when MuJoCo reported an unstable simulation and on_sim_unstable is stop.
+EXIT_SIM_UNSTABLE = 6
 
 
 class TierLost(RuntimeError):
@@ -51,6 +57,7 @@ class BridgeNode(Node):
     def __init__(self, **kw):
         super().__init__("nao_sim_bridge", **kw)
         p = declare_parameters_from(self, DEFAULTS)
+        self.limits = load_limits(overrides=load_yaml(p["validation_config"]) if p["validation_config"] else None)
         self._check_params(p)
         self.p = p
 
@@ -65,7 +72,8 @@ class BridgeNode(Node):
         self.core = BridgeCore(self.sim, controller, period_fast_s=p["period_fast_s"],
                                period_mid_s=p["period_mid_s"], period_slow_s=p["period_slow_s"],
                                push_duration_s=p["push_duration_s"], keyframe=p["keyframe"],
-                               clamp_out_of_range=p["clamp_out_of_range"])
+                               clamp_out_of_range=p["clamp_out_of_range"], limits=self.limits,
+                               tier_loss_s=p["tier_loss_timeout_s"] if p["mode"] == "realtime" else 0.0)
         self._dt_ns = int(round(self.sim.dt * 1e9))
         if p["push_at_s"] >= 0:
             self.core.schedule_push(p["push_at_s"], p["push_body"], p["push_force_N"])
@@ -112,6 +120,7 @@ class BridgeNode(Node):
         self.declare_parameter("reset_keyframe", p["keyframe"])
 
         self.paused = False
+        self._reset_pending = False
         self.deadline_misses = 0
         self.lockstep_timeouts = 0
         self.lockstep_resends = 0
@@ -129,14 +138,38 @@ class BridgeNode(Node):
     def _check_params(self, p) -> None:
         if p["mode"] not in MODES:
             raise ValueError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
-        if not (p["real_time_factor"] > 0):
-            raise ValueError(f"parameter real_time_factor must be > 0, got {p['real_time_factor']}")
-        if p["lockstep_wait_topic"] and p["lockstep_wait_topic"] not in contract.TOPICS:
-            raise ValueError(f"lockstep_wait_topic {p['lockstep_wait_topic']!r} is not in the contract")
+        import math
+
+        def positive(name, allow_zero=False):
+            v = p[name]
+            if not (math.isfinite(v) and (v >= 0 if allow_zero else v > 0)):
+                raise ValueError(f"parameter {name} must be a finite number {'>=' if allow_zero else '>'} 0, "
+                                 f"got {v}")
+        for name in ("real_time_factor", "lockstep_timeout_s", "lockstep_resend_s", "diagnostics_period_s",
+                     "push_duration_s", "physics_dt_s"):
+            positive(name)
+        for name in ("duration_s", "tier_loss_timeout_s"):
+            positive(name, allow_zero=True)
+        if not math.isfinite(p["push_at_s"]):
+            raise ValueError(f"parameter push_at_s must be finite, got {p['push_at_s']}")
+        if p["lockstep_max_timeouts"] < 1:
+            raise ValueError(f"parameter lockstep_max_timeouts must be >= 1, got {p['lockstep_max_timeouts']}")
+        if p["on_sim_unstable"] not in UNSTABLE_ACTIONS:
+            raise ValueError(f"parameter on_sim_unstable must be one of {UNSTABLE_ACTIONS}, "
+                             f"got {p['on_sim_unstable']!r}")
+        wt = p["lockstep_wait_topic"]
+        if wt and wt not in contract.TOPICS:
+            raise ValueError(f"lockstep_wait_topic {wt!r} is not in the contract")
+        if wt and not hasattr(msg_class(contract.topic(wt).type)(), "header"):
+            raise ValueError(f"lockstep_wait_topic {wt!r}: its type {contract.topic(wt).type} has no "
+                             f"header stamp to match the cycle with")
         if len(p["push_force_N"]) != 3:
             raise ValueError(f"parameter push_force_N needs 3 values [N], got {p['push_force_N']}")
-        if p["duration_s"] < 0:
-            raise ValueError("parameter duration_s must be >= 0")
+        if p["push_at_s"] >= 0:
+            try:
+                check_push(p["push_force_N"], p["push_duration_s"], self.limits)
+            except Rejected as e:
+                raise ValueError(f"parameter push_force_N / push_duration_s: {e}") from None
         for k in ("sim_config", "controller_config"):
             if p[k] and not Path(p[k]).is_file():
                 raise ValueError(f"parameter {k}: no such file {p[k]!r}")
@@ -223,13 +256,14 @@ class BridgeNode(Node):
 
     def _publish_events(self) -> None:
         for ev in self.core.take_events():
-            level = DiagnosticStatus.WARN if ev.kind in ("fall", "rejected_command") else DiagnosticStatus.OK
+            level = (DiagnosticStatus.ERROR if ev.kind == "sim_unstable" else DiagnosticStatus.WARN
+                     if ev.kind in ("fall", "rejected_command", "tier_lost") else DiagnosticStatus.OK)
             values = [KeyValue(key="t_s", value=f"{ev.t_s:.4f}")]
             values += [KeyValue(key=k, value=v) for k, v in ev.detail.items()]
             msg = DiagnosticStatus(level=level, name=ev.kind, message=ev.detail.get("reason", ev.kind),
                                    hardware_id="nao_sim", values=values)
             self._publish("/events", msg)
-            if ev.kind in ("fall", "rejected_command"):
+            if ev.kind in ("fall", "rejected_command", "tier_lost", "tier_resumed", "sim_unstable"):
                 self.get_logger().warning(f"{ev.kind} at t={ev.t_s:.3f} s: {ev.detail}")
 
     def publish_diagnostics(self) -> None:
@@ -243,11 +277,13 @@ class BridgeNode(Node):
                   "deadline_misses": str(self.deadline_misses),
                   "lockstep_timeouts": str(self.lockstep_timeouts),
                   "lockstep_resends": str(self.lockstep_resends),
-                  "fallen": str(self.core.fallen)}
+                  "fallen": str(self.core.fallen),
+                  "safe_standing": str(self.core.safe_standing),
+                  "rejected_total": str(sum(v for k, v in self.core.counts.items() if k.endswith("_rejected")))}
         values.update({f"commands_{k}": str(v) for k, v in sorted(self.core.counts.items())})
         values.update({f"published_{k}": str(v) for k, v in sorted(self.published.items())})
-        values.update({f"rejected_{k}": str(v) for k, v in sorted(self.core.validator.counts.items())
-                       if k not in ("accepted", "clamped_out_of_range")})
+        kinds = self.core.reject_kinds          # every rejected message by reason (joint commands too)
+        values.update({f"rejected_{k}": str(v) for k, v in sorted(kinds.items()) if v})
         level = DiagnosticStatus.OK if not (self.deadline_misses or self.lockstep_timeouts) else DiagnosticStatus.WARN
         st = DiagnosticStatus(level=level, name="nao_sim_bridge: physics (0.5 ms tier)",
                               message="running" if not self.paused else "paused", hardware_id="nao_sim",
@@ -271,35 +307,55 @@ class BridgeNode(Node):
             self.get_logger().info(f"push {body}: ({f.x:.2f}, {f.y:.2f}, {f.z:.2f}) N "
                                    f"for {self.p['push_duration_s']} s")
         except ValueError as e:
-            self.core.reject("push", str(e))
-            self.get_logger().error(f"push rejected: {e}")
+            self.core.reject("push", str(e), getattr(e, "kind", "bad_push"))
 
     def _on_tier_answer(self, topic: str, msg) -> None:
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        """A tier's answer: stamped at most ``stamp_window_s`` before the current cycle and never
+        after it (a tier answers samples it was sent), and for /gait/reference a valid trajectory
+        whose sample times lie in the same window; only a valid answer releases a lockstep cycle."""
+        kind = "reference" if topic == "/gait/reference" else "lockstep_answer"
+        window = float(self.limits["stamp_window_s"])
+        now_ns = self.core.step_index * self._dt_ns
+        try:
+            ns = valid_stamp_ns(msg)
+            if ns > now_ns:
+                raise Rejected("stamp_out_of_window", f"stamp {ns * 1e-9:.6f} s is after the current "
+                               f"cycle {now_ns * 1e-9:.6f} s")
+            check_stamp_window(ns, now_ns, window)
+            refs = None
+            if topic == "/gait/reference":
+                if self._reference_from_msg is None:
+                    # soft dependency, like the controller plugin itself
+                    from nao_gait_nodes.trajectory_codec import references_from_msg as reference_from_msg
+                    self._reference_from_msg = reference_from_msg
+                refs = self._reference_from_msg(msg)
+                for r in refs:
+                    check_stamp_window(int(round(r.t_s * 1e9)), ns, window, "reference sample time")
+        except ValueError as e:
+            self.core.reject(kind, f"{topic}: {e}", getattr(e, "kind", "invalid"))
+            return
         if topic == self._wait_topic:
             self._answered_ns = max(self._answered_ns, ns)
-        if topic == "/gait/reference":
-            if self._reference_from_msg is None:
-                # soft dependency, like the controller plugin itself
-                from nao_gait_nodes.trajectory_codec import references_from_msg as reference_from_msg
-                self._reference_from_msg = reference_from_msg
-            try:
-                refs = self._reference_from_msg(msg)
-            except ValueError as e:
-                self.core.reject("reference", str(e))
-                self.get_logger().error(f"/gait/reference rejected: {e}")
-                return
+        if refs is not None:
             self.core.queue_references(refs)
 
     def _srv_reset(self, req, res):
         name = self.get_parameter("reset_keyframe").value
         try:
-            self.core.reset(name)
+            self._reset(name)
             res.success, res.message = True, f"reset to {name!r}"
         except ValueError as e:
             res.success, res.message = False, str(e)
-        self._publish_events()
         return res
+
+    def _reset(self, keyframe: str) -> None:
+        """Reset physics and controller; lockstep forgets the old cycle's answers and realtime
+        pacing restarts from the new t = 0, whose sample the run loop publishes (and, in
+        lockstep, waits for) before the next step. The tiers follow the ``reset`` event."""
+        self.core.reset(keyframe)
+        self._answered_ns = -1
+        self._reset_pending = True
+        self._publish_events()
 
     def _srv_pause(self, req, res):
         self.paused = bool(req.data)
@@ -368,7 +424,7 @@ class BridgeNode(Node):
         resend_at = now + self.p["lockstep_resend_s"]
         while self._answered_ns < ns:
             self.executor.spin_once(timeout_sec=0.05)
-            if not rclpy.ok():
+            if not rclpy.ok() or self._reset_pending:
                 return
             now = time.monotonic()
             if now > resend_at:
@@ -439,7 +495,24 @@ class BridgeNode(Node):
                 ex.spin_once(timeout_sec=0.01)
                 wall0, step0 = time.monotonic(), self.core.step_index
                 continue
+            if self._reset_pending:
+                self._reset_pending = False
+                self.publish_due(tuple(self.core.steps), wait=True)      # the new t = 0 sample
+                wall0, step0 = time.monotonic(), self.core.step_index
+                continue
             self.advance()
+            if self.core.unstable is not None:
+                self._publish_events()
+                if self.p["on_sim_unstable"] == "stop":
+                    self.publish_diagnostics()
+                    self.get_logger().error(
+                        f"MuJoCo reported {self.core.unstable} at t={self.core.t_s:.4f} s: the simulation "
+                        f"is unstable; stopping (exit {EXIT_SIM_UNSTABLE}; on_sim_unstable: reset resets instead)")
+                    return EXIT_SIM_UNSTABLE
+                self.get_logger().error(f"MuJoCo reported {self.core.unstable} at t={self.core.t_s:.4f} s; "
+                                        f"resetting to {self.p['keyframe']!r}")
+                self._reset(self.p["keyframe"])
+                continue
             k = self.core.step_index
             if k % mid == 0:
                 now = time.monotonic()

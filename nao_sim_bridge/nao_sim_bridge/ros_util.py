@@ -95,39 +95,87 @@ def declare_parameters_from(node, defaults: dict) -> dict:
     return out
 
 
+#: Longest wait of one executor spin in a node's main loop [s]: a Python signal handler runs only
+#: between bytecodes, so the main thread must come back from rcl_wait this often.
+SPIN_POLL_S = 0.1
+#: Bound of the DDS teardown after a stop [s] (Fast DDS has been seen to hang >10 s on a loaded
+#: machine); past it the process exits with the status it already has.
+TEARDOWN_BOUND_S = 3.0
+
+
+def _stop_on_signals():
+    """SIGINT and SIGTERM raise KeyboardInterrupt in the main thread (once; a second signal
+    during the teardown is ignored).
+
+    Why not rclpy's own handlers: they shut the context down from a separate thread while the
+    executor may be inside rcl_wait, which was seen to hang nodes for longer than
+    start_graph.sh's grace period (issue 12 fault 11: the state manager did not stop on SIGINT
+    within 10 s in 2 of 4 run.sh runs; the test fixtures had the same hang, commit 754ca2b)."""
+    import signal
+
+    def on_signal(signum, frame):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+
+def spin_until_stopped(executor) -> None:
+    """``executor.spin()`` that lets the signal handler in every ``SPIN_POLL_S``."""
+    while True:
+        executor.spin_once(timeout_sec=SPIN_POLL_S)
+
+
 def run_node(make_node, args=None, body=None, label: str | None = None) -> int:
     """rclpy init, the node, an executor, clean shutdown: the ``main()`` of every node.
 
     ``make_node()`` raising ValueError (a bad parameter) exits 2 with a one-line reason;
-    ``body(node)`` (default: spin) returns the exit status; Ctrl-C exits 0.
+    ``body(node)`` (default: spin) returns the exit status; SIGINT or SIGTERM exits 0, within
+    ``SPIN_POLL_S`` plus a teardown bounded by ``TEARDOWN_BOUND_S``.
     """
+    import os
     import sys
+    import threading
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    rclpy.init(args=sys.argv if args is None else args)
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    _stop_on_signals()
     node = None
+    rc = 1
     try:
         try:
             node = make_node()
         except ValueError as e:
             print(f"{label or make_node.__name__}: bad configuration: {e}", file=sys.stderr)
-            return 2
+            rc = 2
+            return rc
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         try:
             if body is None:
-                ex.spin()
-                return 0
-            return body(node)
+                spin_until_stopped(ex)
+            rc = body(node)
+            return rc
         except Exception:
             if not rclpy.ok():
-                # Ctrl-C shut the context down between a check and a publish: a clean stop
-                return 0
+                # the context was shut down between a check and a publish: a clean stop
+                rc = 0
+                return rc
             raise
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        rc = 0
+        return rc
     finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        watchdog = threading.Timer(TEARDOWN_BOUND_S, lambda: (sys.stderr.flush(), os._exit(rc)))
+        watchdog.daemon = True
+        watchdog.start()
+        try:
+            if node is not None:
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
+        except KeyboardInterrupt:
+            pass

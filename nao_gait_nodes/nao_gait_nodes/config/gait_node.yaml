@@ -6,3 +6,7 @@ keyframe: standing          # the bridge's start keyframe: its sole poses define
 command: [0.0, 0.0, 0.0]    # scripted walk command vx [m/s], vy [m/s], wz [rad/s]
 command_at_s: 0.0           # sim time at which the scripted command is given
 lockstep: true              # wait for the state manager's prediction for each planner start
+# Lockstep: a planner start waits at most this many wall seconds for the state manager's
+# prediction, then plans without it (counted as predictions_lost; an assumption: half the
+# bridge's lockstep_timeout_s).
+prediction_timeout_s: 5.0

@@ -5,3 +5,14 @@ planner_dt_s: 0.020         # the planner's period (Honda paper: 20 ms)
 state_manager_config: ""    # YAML file overriding nao_gait_nodes/config/state_manager.yaml
 tick_topic: /stabilizer/state   # the 0.5 ms tier's 5 ms report that starts each cycle
 lockstep: true              # at a planner boundary, wait for the plan answering that sample
+# Lost or rejected plans (issue 12). Lockstep: a planner-boundary tick waits at most
+# plan_timeout_s wall seconds for its plan (assumption: half the bridge's lockstep_timeout_s, far
+# above a plan's compute time), then goes on interpolating the last good plan (counted as
+# plans_lost); after plans_lost_max such ticks in a row the planner counts as dead and the state
+# manager stops answering, so the bridge ends the run with its documented exit code (4).
+# Realtime: no new plan for planner_lost_s of sim time (3 planner periods; an assumption) ->
+# the state manager stops answering (event planner_lost) and the bridge's 0.5 ms tier brings the
+# robot to a safe stand; a new plan resumes the references.
+plan_timeout_s: 5.0
+plans_lost_max: 3
+planner_lost_s: 0.06

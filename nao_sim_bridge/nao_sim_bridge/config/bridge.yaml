@@ -14,6 +14,13 @@ lockstep_timeout_s: 10.0      # lockstep: wall seconds to wait for the tier befo
 lockstep_max_timeouts: 3      # lockstep: stop (exit 4) after this many cycles in a row without answer
 lockstep_resend_s: 0.5        # lockstep: send the waiting sample again after this many wall seconds
                               # (a sample lost while late subscribers are discovered)
+tier_loss_timeout_s: 0.03     # realtime: no valid /gait/reference for this much sim time (6 cycles of
+                              # 5 ms; an assumption) -> the 0.5 ms tier brings the robot to a safe
+                              # stand and says so on /events (tier_lost); 0 = off. Lockstep: a dead
+                              # tier ends the run instead (exit 4, lockstep_max_timeouts)
+on_sim_unstable: stop         # MuJoCo reports instability (bad QACC, full contact buffer): stop
+                              # (exit 6) | reset (to `keyframe`; the tiers follow the reset event)
+validation_config: ""         # YAML overriding nao_sim_bridge/config/validation.yaml (input limits)
 controller: hold              # hold | MODULE:CLASS implementing nao_sim_bridge.controller.Controller
 controller_config: ""         # YAML file passed to the controller's constructor ("" = its defaults)
 controller_gait: ""           # if set, passed to the controller as config key `gait` (the stabilizer

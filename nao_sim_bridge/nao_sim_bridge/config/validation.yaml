@@ -31,10 +31,10 @@ fsr_cell_max_N: 25.0               # NAO_FACTS §4: each cell saturates at 25 N 
 cmd_vel_linear_abs_max_mps: 1.0
 cmd_vel_angular_abs_max_radps: 3.0
 # /push (and the scripted push): |F| and |F| * duration. The scenario pushes are 3-10 N for
-# 0.1 s (0.3-1 N s); 100 N / 10 N s (which gives the 5.36 kg robot 1.9 m/s) is an assumption far
+# 0.1 s (0.3-1 N s); 100 N / 20 N s (which gives the 5.36 kg robot 3.7 m/s) is an assumption far
 # above a recoverable push, kept finite because 1e7 N made MuJoCo report an unstable QACC.
 push_force_max_N: 100.0
-push_impulse_max_Ns: 10.0
+push_impulse_max_Ns: 20.0
 # rejected_command events: the first per (topic, reason) at once, then at most one per this many
 # seconds (sim time in the bridge, wall time in the tiers), with the count suppressed meanwhile;
 # /diagnostics counts every message.
