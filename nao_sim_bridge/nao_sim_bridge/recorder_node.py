@@ -166,12 +166,24 @@ def run(argv: Optional[List[str]] = None, prog: str = "recorder") -> int:
         return 2
     from .bag.threaded import ThreadedBagWriter
     writer = ThreadedBagWriter(writer, nice=int(cfg["writer_thread_nice"]),
-                               idle_wait_s=float(cfg["writer_idle_wait_s"]))
+                               idle_wait_s=float(cfg["writer_idle_wait_s"]),
+                               max_queued=int(cfg.get("writer_queue_max", 0)))
 
+    import signal
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+    # plain Python handlers (see ros_util._stop_on_signals): stop the loop, then close the bag
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"signal": None}
+
+    def on_signal(signum, frame):
+        stop["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
     node = rclpy.create_node("rosbag2_recorder")
+    failure = None
     requested = None if a.all else [n if n.startswith("/") else "/" + n for n in a.topics]
     try:
         recorder = Recorder(node, writer, requested, cfg, a.include_hidden_topics,
@@ -190,9 +202,18 @@ def run(argv: Optional[List[str]] = None, prog: str = "recorder") -> int:
         period_s = float(cfg["discovery_period_s"])
         t_end = time.monotonic() + a.max_duration if a.max_duration > 0 else None
         next_discovery = time.monotonic() + period_s
+        dropped_reported = 0
         try:
-            while rclpy.ok():
+            while rclpy.ok() and stop["signal"] is None:
                 executor.spin_once(timeout_sec=poll_s)
+                if writer.error is not None:
+                    failure = f"bag writer failed: {writer.error}"
+                    break
+                if writer.dropped > dropped_reported:
+                    node.get_logger().warning(
+                        f"writer queue full ({writer.max_queued}): {writer.dropped - dropped_reported} "
+                        f"messages dropped ({writer.dropped} in all)")
+                    dropped_reported = writer.dropped
                 now = time.monotonic()
                 if now >= next_discovery:
                     recorder.discover()
@@ -201,19 +222,24 @@ def run(argv: Optional[List[str]] = None, prog: str = "recorder") -> int:
                     break
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
+    except Exception as exc:  # noqa: BLE001 - any failure: close what we can, exit 1 with the reason
+        failure = f"{type(exc).__name__}: {exc}"
     finally:
         try:
             writer.close()
             counts = {t: writer.count(t) for t in writer.topics}
             print(f"Recorded {writer.message_count} messages to '{writer.path}': {counts} "
-                  f"(writer queue peak {writer.queued_max})", flush=True)
-        except BagError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+                  f"(writer queue peak {writer.queued_max}, dropped {writer.dropped})", flush=True)
+        except Exception as exc:  # noqa: BLE001 - BagError, or the OS refusing a write
+            failure = failure or f"closing the bag failed: {exc}"
         try:
             node.destroy_node()
         except Exception:  # noqa: BLE001 - shutting down anyway
             pass
         rclpy.try_shutdown()
+    if failure:
+        print(f"recorder: error: {failure}", file=sys.stderr, flush=True)
+        return 1
     return 0
 
 

@@ -27,7 +27,11 @@ class ThreadedBagWriter:
     :param idle_wait_s: how long the thread sleeps when the queue is empty.
     """
 
-    def __init__(self, writer: BagWriter, nice: int = 0, idle_wait_s: float = 0.01):
+    def __init__(self, writer: BagWriter, nice: int = 0, idle_wait_s: float = 0.01,
+                 max_queued: int = 0):
+        """``max_queued`` > 0 bounds the queue: a message that arrives when that many wait is
+        dropped and counted (:attr:`dropped`), so a writer that cannot keep up (a slow disk)
+        cannot eat the machine's memory."""
         self.writer = writer
         self.path = writer.path
         self._nice = int(nice)
@@ -38,6 +42,8 @@ class ThreadedBagWriter:
         self._error: Optional[BaseException] = None
         self._topics: Dict[str, str] = {}
         self.queued_max = 0
+        self.max_queued = int(max_queued)
+        self.dropped = 0
         self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
         self._thread.start()
 
@@ -53,7 +59,15 @@ class ThreadedBagWriter:
         self._wake.set()
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        if self.max_queued and len(self._queue) >= self.max_queued:
+            self.dropped += 1
+            return
         self._queue.append((topic, data, log_time_ns))
+
+    @property
+    def error(self) -> Optional[BaseException]:
+        """The exception that stopped the writer thread, if any (the bag is then not growing)."""
+        return self._error
 
     @property
     def topics(self) -> Dict[str, str]:

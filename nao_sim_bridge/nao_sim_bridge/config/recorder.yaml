@@ -23,6 +23,10 @@ recorder:
   # Niceness increment of the thread that compresses and writes chunks: under
   # CPU contention the middleware's receive threads win over compression.
   writer_thread_nice: 10
+  # Most messages waiting for the writer thread; more are dropped and counted (reported at the end
+  # and in the log). 200000 = 100 s of the 2 kHz streams; at ~1 kB each about 200 MB (assumption:
+  # a bound well above any backlog seen in the bench, far below the machine's memory).
+  writer_queue_max: 200000
   # How long the writer thread sleeps when its queue is empty.
   writer_idle_wait_s: 0.01       # s
   # Longest wait of one executor spin_once (discovery and --max-duration are
