@@ -10,9 +10,11 @@ lockstep: true              # at a planner boundary, wait for the plan answering
 # above a plan's compute time), then goes on interpolating the last good plan (counted as
 # plans_lost); after plans_lost_max such ticks in a row the planner counts as dead and the state
 # manager stops answering, so the bridge ends the run with its documented exit code (4).
-# Realtime: no new plan for planner_lost_s of sim time (3 planner periods; an assumption) ->
+# Realtime: no new plan for planner_lost_s of sim time (the shortest plan horizon, zmp_preview's
+# plan_horizon_s = 0.2 s, less a margin: until then the last plan still covers the time; 0.06 s
+# toggled on a loaded machine while the planner was alive) ->
 # the state manager stops answering (event planner_lost) and the bridge's 0.5 ms tier brings the
 # robot to a safe stand; a new plan resumes the references.
 plan_timeout_s: 5.0
 plans_lost_max: 3
-planner_lost_s: 0.06
+planner_lost_s: 0.15

@@ -3,9 +3,9 @@
 # event, and not used. Every value is an assumption of this project unless a source is named.
 #
 # Stamps: in lockstep every answer carries exactly the stamp of the cycle it answers; in realtime
-# a tier answers a cycle that is a few cycles old. 0.1 s = 20 cycles of 5 ms (assumption: longer
+# a tier answers a cycle that is a few cycles old. 0.25 s = 50 cycles of 5 ms (assumption: longer
 # than any lag seen in a realtime run on 2 shared cores, far shorter than a "far future" stamp).
-stamp_window_s: 0.1
+stamp_window_s: 0.25
 # A plan's samples must lie within this much of its stamp (the gaits' horizons are 0.2-1 s:
 # config/zmp_preview.yaml plan_horizon_s, lipm3d/walk2014 horizon_s; 5 s leaves room).
 trajectory_horizon_max_s: 5.0
