@@ -192,3 +192,52 @@ def test_parameter_types_are_checked_with_a_clear_message(ros_domain):
     assert r.returncode == 2 and "parameter real_time_factor" in r.stderr and "expected float" in r.stderr
     r = subprocess.run(bridge_args(push_force_N="[1,2]"), capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "push_force_N needs 3 values" in r.stderr
+
+
+def test_bad_parameters_of_issue_12_are_clear_errors(ros_domain):
+    """Fault 8: NaN push force crashed at push time, NaN duration ran forever, lockstep_* unchecked,
+    a wait topic without a header raised AttributeError."""
+    for params, text in (({"push_at_s": 0.5, "push_force_N": "[.nan,0.0,0.0]"}, "push_force_N"),
+                         ({"push_at_s": 0.5, "push_force_N": "[1.0e7,0.0,0.0]"}, "push_force_max_N"),
+                         ({"duration_s": ".nan"}, "duration_s"),
+                         ({"lockstep_timeout_s": "-1.0"}, "lockstep_timeout_s"),
+                         ({"lockstep_max_timeouts": 0}, "lockstep_max_timeouts"),
+                         ({"lockstep_wait_topic": "/cmd_vel"}, "has no header")):
+        r = subprocess.run(bridge_args(**params), capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and text in r.stderr, (params, r.returncode, r.stderr[-500:])
+
+
+def test_reset_in_lockstep_restarts_the_cycles_and_the_run_goes_on(ros_domain, procs):
+    """Fault 7: /sim/reset left lockstep waiting on the old stamps. After the reset the bridge
+    publishes the new t = 0 sample, waits for its answer and runs its duration again."""
+    bridge = procs.start(bridge_args(mode="lockstep", lockstep_wait_topic="/gait/reference",
+                                     duration_s=0.3, publish_fast_streams="false", lockstep_timeout_s=20.0))
+    probe = RosProbe()
+    stamps = []
+
+    def answer(msg):
+        t = stamp_s(msg)
+        stamps.append(t)
+        r = Reference(t_s=t, com=np.zeros(3), com_vel=np.zeros(3), zmp=np.zeros(2),
+                      l_sole=np.zeros(4), r_sole=np.zeros(4), support=0.0)
+        probe.publish("/gait/reference", references_to_msg([r], t))
+
+    try:
+        from nao_sim_bridge.ros_util import qos_profile
+        t = contract.topic("/joint_states_5ms")
+        probe.node.create_subscription(JointState, t.name, answer, qos_profile(t.qos))
+        probe.publish("/gait/reference", references_to_msg(
+            [Reference(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(4), np.zeros(4), 0.0)], -1.0))
+        assert probe.spin_until(lambda: stamps and stamps[-1] >= 0.1, 60)
+        res = probe.call(Trigger, "/sim/reset", Trigger.Request())
+        assert res.success, res.message
+        assert probe.spin_until(lambda: bridge.poll() is not None, 120), "lockstep stalled after the reset"
+        out = bridge.stdout.read()
+        assert bridge.returncode == 0, out
+        assert "lockstep timeouts 0" in out, out
+        i = next(i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1])   # the reset
+        after = stamps[i:]
+        assert after[0] == 0.0 and after[-1] == pytest.approx(0.3)
+        assert sorted(set(after)) == pytest.approx([0.005 * k for k in range(61)])
+    finally:
+        probe.close()
