@@ -156,3 +156,42 @@ def test_not_mcap_is_a_clear_error(tmp_path, content, what):
 def test_missing_bag_is_a_clear_error(tmp_path):
     res = run_cli("info", tmp_path / "nope")
     assert res.returncode == 1 and "does not exist" in res.stderr and "Traceback" not in res.stderr
+
+
+def _small_file_limit():
+    """In the child: files may not grow past 64 kB (a disk that fills up); writes past it fail
+    with EFBIG instead of killing the process with SIGXFSZ."""
+    import resource
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+
+
+def test_writer_failure_is_loud(tmp_path, ros_domain, procs):
+    """Issue 12 fault 9: a writer failure was hidden and the recorder exited 0."""
+    import sys
+    bag = tmp_path / "full"
+    rec = procs.start([sys.executable, "-m", "nao_sim_bridge.recorder_node", *TOPICS, "-o", str(bag)],
+                      preexec_fn=_small_file_limit)
+    pub = start_publisher(procs, TOPICS, count=4000, rate_hz=500.0)
+    try:
+        out, _ = rec.communicate(timeout=60)
+    finally:
+        stop(pub, signal.SIGINT)
+    assert rec.returncode == 1, out
+    errors = [ln for ln in out.splitlines() if ln.startswith("recorder: error:")]
+    assert len(errors) == 1 and "File too large" in errors[0], out
+    assert "Traceback" not in out, out
+
+
+def test_writer_queue_is_bounded_and_counts_drops(tmp_path):
+    from rclpy.serialization import serialize_message
+    from fixtures.bag_msgs import make_message
+    from nao_sim_bridge.bag.threaded import ThreadedBagWriter
+    w = ThreadedBagWriter(BagWriter(tmp_path / "b"), idle_wait_s=30.0, max_queued=5)
+    w.add_topic("/sensors/imu", "sensor_msgs/msg/Imu")
+    time.sleep(0.5)                      # the thread took the topic and sleeps: nothing drains now
+    for i in range(20):
+        w.write("/sensors/imu", serialize_message(make_message("sensor_msgs/msg/Imu", i)), stamp_ns(i))
+    assert w.dropped == 15
+    w.close()
+    assert w.message_count == 5
