@@ -21,7 +21,8 @@ Usage: ros_ws/run.sh [options]
   --fast-streams     also record the 0.5 ms streams (large bags)
   -h, --help         this help
 
-Exit status: 0 when the run finished and the bag was written; that of
+Exit status: 0 when the run finished and the bag was written (also when a node had to be
+stopped with SIGTERM/SIGKILL afterwards: a warning then says so); that of
 ros_ws/start_graph.sh otherwise (3: a node never appeared, 4: a node died, ...).
 USAGE
 }
@@ -76,6 +77,12 @@ set +e
   --node "nao_sim_bridge: $bridge"
 rc=$?
 set -e
+if [ "$rc" = 5 ]; then
+  # the bridge finished its duration (exit 0) and every node was stopped, but one needed SIGTERM
+  # or SIGKILL after the grace period: the run is complete; say so and report it
+  echo "run.sh: warning: a node needed SIGTERM/SIGKILL to stop (logs above); the run itself completed" >&2
+  rc=0
+fi
 [ "$rc" = 0 ] || { echo "run.sh: the graph ended with status $rc (logs above)" >&2; exit "$rc"; }
 echo
 ros2 bag info "$bag"
