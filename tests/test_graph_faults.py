@@ -99,3 +99,69 @@ def test_nodes_stop_cleanly_on_sigint_and_sigterm_every_time(ros_domain, procs, 
                             + (tmp_path / f"{name}{round_}.log").read_text()[-2000:])
             assert rc == 0, f"round {round_}: {name} exited {rc} on {sig.name}: " + \
                 (tmp_path / f"{name}{round_}.log").read_text()[-2000:]
+
+
+def test_a_lost_plan_does_not_deadlock_the_state_manager(ros_domain, procs, tmp_path):
+    """Fault 4: one rejected or lost plan made the lockstep state manager wait forever. The probe
+    plays the bridge (ticks every 5 ms of sim time) and the planner (one valid plan, then a
+    malformed one for the next planner boundary): the state manager answers that boundary after
+    plan_timeout_s from the last good plan and counts the loss."""
+    import numpy as np
+    from nao_gait_nodes.gait_api import standing_plan
+    from nao_gait_nodes import trajectory_codec as tc
+    sm = procs.start(["ros2", "run", "nao_gait_nodes", "state_manager", "--ros-args", "-p", "plan_timeout_s:=0.5"],
+                     stdout=log_file(tmp_path, "sm"))
+    probe = RosProbe()
+    try:
+        for name in ("/gait/reference", "/events", "/diagnostics"):
+            probe.subscribe(name, depth=1000)
+        st = {"dc": np.zeros(2), "dcv": np.zeros(2), "virt_acc": np.zeros(2)}
+        plan = standing_plan(0.0, 0.2, 0.005, [0.0, 0.0], 0.26, [0.0, 0.05, 0.0, 0.0], [0.0, -0.05, 0.0, 0.0])
+        probe.publish("/gait/plan", tc.plan_to_msg(plan, 0.0))
+        probe.publish("/stabilizer/state", tc.stabilizer_state_to_msg(st, 0.0))
+        assert probe.wait_for_subscribers("/stabilizer/state", 60) and probe.wait_for_subscribers("/gait/plan")
+
+        def answered(t):
+            return any(abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - t) < 1e-9
+                       for m in probe.messages["/gait/reference"])
+        for k in range(5):                                   # t = 0 .. 0.020 s
+            t = 0.005 * k
+            if k == 0:
+                probe.publish("/gait/plan", tc.plan_to_msg(plan, 0.0))
+            if k == 4:                                       # the plan for 0.020 s is malformed
+                bad = tc.plan_to_msg(standing_plan(0.02, 0.2, 0.005, [0.0, 0.0], 0.26, [0.0, 0.05, 0.0, 0.0],
+                                                   [0.0, -0.05, 0.0, 0.0]), 0.02)
+                bad.points[0].transforms[0].translation.x = float("nan")
+                probe.publish("/gait/plan", bad)
+            probe.publish("/stabilizer/state", tc.stabilizer_state_to_msg(st, t))
+            assert probe.spin_until(lambda: answered(t), 20), f"no answer for t={t:.3f} s: " + \
+                (tmp_path / "sm.log").read_text()[-2000:]
+        names = [e.name for e in probe.messages["/events"]]
+        assert "plan_lost" in names and "rejected_command" in names, names
+        assert probe.spin_until(lambda: any(
+            kv.key == "plans_lost" and kv.value == "1" for a in probe.messages["/diagnostics"]
+            for kv in a.status[0].values), 5)
+        assert sm.poll() is None
+    finally:
+        probe.close()
+
+
+def test_unstable_simulation_stops_the_bridge_with_an_event(ros_domain, procs, tmp_path):
+    """Fault 2: with the push limits lifted, 1e7 N made MuJoCo reset itself silently; now the
+    bridge reports sim_unstable and stops with exit 6."""
+    cfg = tmp_path / "limits.yaml"
+    cfg.write_text("push_force_max_N: 1.0e+30\npush_impulse_max_Ns: 1.0e+30\n")
+    bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "publish_fast_streams:=false",
+                          "-p", f"validation_config:={cfg}", "-p", "push_at_s:=0.1",
+                          "-p", "push_force_N:=[10000000.0,0.0,0.0]"], stdout=log_file(tmp_path, "bridge"))
+    probe = RosProbe()
+    try:
+        probe.subscribe("/events", depth=100)
+        assert probe.spin_until(lambda: bridge.poll() is not None, 60)
+        probe.spin_for(0.5)
+        out = (tmp_path / "bridge.log").read_text()
+        assert bridge.returncode == 6, out
+        assert "mjWARN_BADQACC" in out
+        assert any(e.name == "sim_unstable" for e in probe.messages["/events"]), out
+    finally:
+        probe.close()
