@@ -136,8 +136,10 @@ def test_a_lost_plan_does_not_deadlock_the_state_manager(ros_domain, procs, tmp_
             probe.publish("/stabilizer/state", tc.stabilizer_state_to_msg(st, t))
             assert probe.spin_until(lambda: answered(t), 20), f"no answer for t={t:.3f} s: " + \
                 (tmp_path / "sm.log").read_text()[-2000:]
-        names = [e.name for e in probe.messages["/events"]]
-        assert "plan_lost" in names and "rejected_command" in names, names
+        # /events and /gait/reference are separate topics: no order between them
+        assert probe.spin_until(lambda: {"plan_lost", "rejected_command"}
+                                <= {e.name for e in probe.messages["/events"]}, 5), \
+            [e.name for e in probe.messages["/events"]]
         assert probe.spin_until(lambda: any(
             kv.key == "plans_lost" and kv.value == "1" for a in probe.messages["/diagnostics"]
             for kv in a.status[0].values), 5)
@@ -153,7 +155,8 @@ def test_unstable_simulation_stops_the_bridge_with_an_event(ros_domain, procs, t
     cfg.write_text("push_force_max_N: 1.0e+30\npush_impulse_max_Ns: 1.0e+30\n")
     bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "publish_fast_streams:=false",
                           "-p", f"validation_config:={cfg}", "-p", "push_at_s:=0.1",
-                          "-p", "push_force_N:=[10000000.0,0.0,0.0]"], stdout=log_file(tmp_path, "bridge"))
+                          "-p", "push_force_N:=[10000000.0,0.0,0.0]", "-p", "start_when_subscribed:=/events"],
+                         stdout=log_file(tmp_path, "bridge"))
     probe = RosProbe()
     try:
         probe.subscribe("/events", depth=100)

@@ -165,7 +165,11 @@ def diag_of(probe, prefix: str) -> dict:
 
 def test_malformed_flood_changes_nothing(ros_domain, procs, tmp_path):
     gait, command, duration = "zmp_preview", (0.1, 0.0, 0.0), 3.0
-    n_target, burst = 10_000, 3           # per topic and round: below every reader's history depth
+    # messages per topic and round: a node busy with one cycle (a plan takes tens of ms on a loaded
+    # machine) must not find more queued than its reader's history holds (KEEP_LAST: the oldest
+    # would be dropped uncounted): 1 for the 10-deep command topics, 3 for the 100-deep others
+    n_target = 10_000
+    burst = {name: 1 if contract.topic(name).qos.depth <= 10 else 3 for name in malformed(0.0)}
     probe = RosProbe("fuzzer")
     try:
         probe.subscribe("/ground_truth/com", depth=5000)
@@ -190,7 +194,7 @@ def test_malformed_flood_changes_nothing(ros_domain, procs, tmp_path):
             com = probe.messages["/ground_truth/com"][-1]
             now_s = com.header.stamp.sec + com.header.stamp.nanosec * 1e-9
             for name, msgs in malformed(now_s).items():
-                for m in itertools.islice(itertools.cycle(msgs), burst):
+                for m in itertools.islice(itertools.cycle(msgs), burst[name]):
                     pubs[name].publish(m)
                     sent += 1
                     per_node[owner.get(name, "gait")] += 1

@@ -444,6 +444,13 @@ class BridgeNode(Node):
                 return
         self._consecutive_timeouts = 0
 
+    def _flush_reports(self, timeout_s: float = 1.0) -> None:
+        """Before exiting: wait (bounded) until the subscribers acknowledged the last /events and
+        /diagnostics, so the final counts and the reason of a stop reach them."""
+        from rclpy.duration import Duration
+        for name in ("/events", "/diagnostics"):
+            self.pub[name].wait_for_all_acked(Duration(seconds=timeout_s))
+
     def _wait_for_listeners(self) -> bool:
         """Hold the first sample until the topics in start_when_subscribed have a subscriber."""
         topics = [t.strip() for t in self.p["start_when_subscribed"].split(",") if t.strip()]
@@ -508,6 +515,7 @@ class BridgeNode(Node):
                     self.get_logger().error(
                         f"MuJoCo reported {self.core.unstable} at t={self.core.t_s:.4f} s: the simulation "
                         f"is unstable; stopping (exit {EXIT_SIM_UNSTABLE}; on_sim_unstable: reset resets instead)")
+                    self._flush_reports()
                     return EXIT_SIM_UNSTABLE
                 self.get_logger().error(f"MuJoCo reported {self.core.unstable} at t={self.core.t_s:.4f} s; "
                                         f"resetting to {self.p['keyframe']!r}")
@@ -537,6 +545,7 @@ class BridgeNode(Node):
                         f"duration_s reached at t={self.core.t_s:.3f} s; stopping "
                         f"(wall {wall:.2f} s since start, sim/wall {self.core.t_s / wall:.2f}, "
                         f"deadline misses {self.deadline_misses}, lockstep timeouts {self.lockstep_timeouts})")
+                    self._flush_reports()
                     return 0
         return 0
 
