@@ -117,3 +117,23 @@ def test_safe_stand_lands_the_swing_foot_then_centres_the_com():
     assert end.r_sole[:2].tolist() == [0.05, -0.05]                   # the step shortened to where it was
     assert end.com[:2] == pytest.approx(0.5 * (end.l_sole[:2] + end.r_sole[:2]))
     assert np.all(end.com_vel == 0.0)
+
+
+def test_cycle_window_rejects_far_stamps_and_resyncs_a_stalled_realtime_tier():
+    from nao_sim_bridge.validation import CycleWindow
+    lockstep = CycleWindow(500)
+    lockstep.check(1010, 1000, 500_000)
+    for k in (5000, 5010, 5020, 5030):
+        with pytest.raises(Rejected, match="stamp_out_of_window"):
+            lockstep.check(k, 1000, 500_000)
+    rt = CycleWindow(500, resync_after=3)
+    for k in (5000, 5010):
+        with pytest.raises(Rejected):
+            rt.check(k, 1000, 500_000)
+    rt.check(5020, 1000, 500_000)                 # third in a row: the robot's time moved on
+    for k in (9000, 1010, 9010, 9020):            # an in-window stamp breaks a run
+        if k == 1010:
+            rt.check(k, 1000, 500_000)
+            continue
+        with pytest.raises(Rejected):
+            rt.check(k, 1000, 500_000)

@@ -24,7 +24,7 @@ from nao_sim_bridge.ros_util import contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
 from nao_sim_bridge import contract
-from nao_sim_bridge.validation import (check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
+from nao_sim_bridge.validation import (CycleWindow, check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
                                        load_limits)
 
 from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, sensor_frame,
@@ -55,6 +55,8 @@ class GaitNode(Node):
             raise ValueError(f"parameter prediction_timeout_s must be > 0, got {p['prediction_timeout_s']}")
         self.limits = load_limits()
         self.window_steps = int(round(self.limits["stamp_window_s"] * 1e9 / self.dt_ns))
+        resync = 0 if p["lockstep"] else int(self.limits["realtime_resync_after"])
+        self._windows = {t: CycleWindow(self.window_steps, resync) for t in INPUTS + ("/gait/predicted_state",)}
         self.l0, self.r0 = keyframe_soles(p["keyframe"])
         self._reset_state()
         self.reset_seen = 0
@@ -113,7 +115,7 @@ class GaitNode(Node):
 
     def _on_input(self, name: str, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            k = step_index(msg, self.dt_ns, self.last_k, self._windows[name])
             self._check_input(name, msg)
         except ValueError as e:
             self.diag.reject(name, e)
@@ -131,7 +133,7 @@ class GaitNode(Node):
 
     def _on_predicted(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            k = step_index(msg, self.dt_ns, self.last_k, self._windows["/gait/predicted_state"])
             pred = tc.predicted_from_msg(msg)
             if k <= self.last_k:
                 return                          # for a start already planned (a repeat)

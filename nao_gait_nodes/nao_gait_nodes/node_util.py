@@ -23,18 +23,17 @@ def optional_yaml(path: str) -> dict | None:
     return load_yaml(path) if path else None
 
 
-def step_index(msg, dt_ns: int, last_k: int = -1, window_steps: int = 0) -> int:
+def step_index(msg, dt_ns: int, last_k: int = -1, window=None) -> int:
     """Physics step of a stamped message (sim time = step * dt, exactly as in batch mode).
-    With ``window_steps`` > 0 and a cycle already answered (``last_k`` >= 0), a stamp more than
-    that many steps after ``last_k`` is rejected (a tier is only sent samples in order)."""
+    ``window`` (a :class:`nao_sim_bridge.validation.CycleWindow`) rejects a stamp too far after
+    the last cycle ``last_k``."""
     from nao_sim_bridge.validation import Rejected, stamp_ns as valid_stamp_ns
     ns = valid_stamp_ns(msg)
     k = round(ns / dt_ns)
     if abs(k * dt_ns - ns) > dt_ns // 10:
         raise Rejected("bad_stamp", f"stamp {ns} ns is not on the physics grid of {dt_ns} ns")
-    if window_steps > 0 and last_k >= 0 and k > last_k + window_steps:
-        raise Rejected("stamp_out_of_window", f"stamp {ns * 1e-9:.6f} s is more than "
-                       f"{window_steps * dt_ns * 1e-9:g} s after the last cycle {last_k * dt_ns * 1e-9:.6f} s")
+    if window is not None:
+        window.check(k, last_k, dt_ns)
     return k
 
 

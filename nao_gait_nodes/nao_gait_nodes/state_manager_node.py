@@ -42,8 +42,11 @@ class StateManagerNode(Node):
                 raise ValueError(f"parameter {name} must be > 0, got {p[name]}")
         if p["plans_lost_max"] < 1:
             raise ValueError(f"parameter plans_lost_max must be >= 1, got {p['plans_lost_max']}")
-        from nao_sim_bridge.validation import load_limits
-        self.window_steps = int(round(load_limits()["stamp_window_s"] * 1e9 / self.dt_ns))
+        from nao_sim_bridge.validation import CycleWindow, load_limits
+        lim = load_limits()
+        self.window_steps = int(round(lim["stamp_window_s"] * 1e9 / self.dt_ns))
+        self._windows = {t: CycleWindow(self.window_steps, 0 if p["lockstep"] else int(lim["realtime_resync_after"]))
+                         for t in ("/gait/plan", "/stabilizer/state")}
         self._reset_state()
         self.reset_seen = 0    # the bridge's start is reset 0
         # listen before announcing the answer topic: the bridge starts once it sees a publisher
@@ -102,7 +105,7 @@ class StateManagerNode(Node):
 
     def _on_plan(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            k = step_index(msg, self.dt_ns, self.last_k, self._windows["/gait/plan"])
             if self.last_k >= 0 and k < self.last_k - self.window_steps:
                 raise tc.Rejected("stamp_out_of_window", f"plan for t={k * self.dt_ns * 1e-9:.6f} s is "
                                   f"older than the window before the last cycle")
@@ -114,7 +117,7 @@ class StateManagerNode(Node):
 
     def _on_tick(self, msg) -> None:
         try:
-            k = step_index(msg, self.dt_ns, self.last_k, self.window_steps)
+            k = step_index(msg, self.dt_ns, self.last_k, self._windows["/stabilizer/state"])
             state = tc.stabilizer_state_from_msg(msg)
         except ValueError as e:
             self.diag.reject("/stabilizer/state", e)

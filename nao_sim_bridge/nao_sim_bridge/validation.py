@@ -338,3 +338,33 @@ class RejectLog:
         self._last[key] = now_s
         n = self._suppressed.pop(key, 0)
         return n
+
+
+class CycleWindow:
+    """The "stamps within a window of the current cycle" check of a tier that knows the current
+    cycle only as the last one it answered (``last_k``, physics steps).
+
+    A stamp more than ``window_steps`` after ``last_k`` is rejected. In lockstep that is exact
+    (the bridge never runs ahead of the tiers). In realtime the robot's time moves on while a tier
+    stalls (CPU starvation, a debugger): ``resync_after`` > 0 consecutive far-ahead stamps, each
+    within the window after the one before, are then taken as the new current time instead of
+    being rejected for ever (the messages before that are counted as rejected)."""
+
+    def __init__(self, window_steps: int, resync_after: int = 0):
+        self.window = int(window_steps)
+        self.resync_after = int(resync_after)
+        self._ahead: list = []
+
+    def check(self, k: int, last_k: int, dt_ns: int) -> None:
+        if self.window <= 0 or last_k < 0 or k <= last_k + self.window:
+            self._ahead = []               # an in-window stamp breaks a far-ahead run
+            return
+        if self.resync_after > 0:
+            if self._ahead and not (self._ahead[-1] < k <= self._ahead[-1] + self.window):
+                self._ahead = []
+            self._ahead.append(k)
+            if len(self._ahead) >= self.resync_after:
+                self._ahead = []
+                return
+        raise Rejected("stamp_out_of_window", f"stamp {k * dt_ns * 1e-9:.6f} s is more than "
+                       f"{self.window * dt_ns * 1e-9:g} s after the last cycle {last_k * dt_ns * 1e-9:.6f} s")

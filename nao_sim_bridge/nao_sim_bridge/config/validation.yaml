@@ -6,6 +6,11 @@
 # a tier answers a cycle that is a few cycles old. 0.25 s = 50 cycles of 5 ms (assumption: longer
 # than any lag seen in a realtime run on 2 shared cores, far shorter than a "far future" stamp).
 stamp_window_s: 0.25
+# Realtime tiers only: this many consecutive stamps beyond the window, each within the window after
+# the one before, mean the robot's time moved on while the tier stalled: it takes them as the
+# current time (else a stall longer than the window would make the tier reject everything for
+# ever). Lockstep tiers never resync. Assumption: 3 = 15 ms of the 5 ms ticks.
+realtime_resync_after: 3
 # A plan's samples must lie within this much of its stamp (the gaits' horizons are 0.2-1 s:
 # config/zmp_preview.yaml plan_horizon_s, lipm3d/walk2014 horizon_s; 5 s leaves room).
 trajectory_horizon_max_s: 5.0
