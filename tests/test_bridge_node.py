@@ -49,8 +49,9 @@ def test_fuzzed_commands_over_dds_are_counted_and_robot_stands(ros_domain, procs
                                      diagnostics_period_s=0.2))
     probe = RosProbe()
     try:
-        for name in ("/diagnostics", "/ground_truth/odom", "/events"):
+        for name in ("/diagnostics", "/ground_truth/odom"):
             probe.subscribe(name)
+        probe.subscribe("/events", depth=100)      # one rejected_command event per reason and second
         assert probe.spin_until(lambda: probe.messages["/ground_truth/odom"], 30), "bridge silent"
         msg_bad = []
         names = list(contract.JOINT_NAMES)
