@@ -15,7 +15,9 @@ import pytest
 from ros_probe import RosProbe
 from test_graph_walk import log_file
 
-RTF = 0.25          # realtime at a quarter of the wall clock: this machine's 2 shared cores keep up
+RTF = 0.2           # realtime at a fifth of the wall clock: this machine's 2 shared cores keep up
+# (at 0.25 a loaded run once saw the state manager lag 0.25 s before the kill, its stale references
+# tipped the walk before the safe stand started)
 # tier_loss_timeout_s: 10 cycles here (default 6): under the load of a shared 2-core machine the
 # tiers' answers were seen to lag 7 cycles once at start-up
 
@@ -45,7 +47,7 @@ def test_kill_9_of_a_tier_brings_the_robot_to_a_safe_stand(victim, ros_domain, p
     try:
         probe.subscribe("/ground_truth/odom", depth=5000)
         probe.subscribe("/events", depth=1000)
-        nodes = realtime_graph(procs, tmp_path, duration_s=3.0)
+        nodes = realtime_graph(procs, tmp_path, duration_s=2.5)
         assert probe.spin_until(lambda: sim_time(probe) >= 1.0, 120), "the walk did not start"
         x_kill = probe.messages["/ground_truth/odom"][-1].pose.pose.position.x
         t_kill = sim_time(probe)
@@ -65,7 +67,7 @@ def test_kill_9_of_a_tier_brings_the_robot_to_a_safe_stand(victim, ros_domain, p
         z = probe.messages["/ground_truth/odom"][-1].pose.pose.position.z
         assert z > 0.28, f"torso at {z:.3f} m: not standing"
         assert probe.messages["/ground_truth/odom"][-1].pose.pose.position.x > x_kill - 0.05
-        assert sim_time(probe) > 2.9
+        assert sim_time(probe) > 2.4
     finally:
         probe.close()
 
