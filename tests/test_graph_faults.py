@@ -18,8 +18,8 @@ from test_graph_walk import log_file
 RTF = 0.2           # realtime at a fifth of the wall clock: this machine's 2 shared cores keep up
 # (at 0.25 a loaded run once saw the state manager lag 0.25 s before the kill, its stale references
 # tipped the walk before the safe stand started)
-# tier_loss_timeout_s: 10 cycles here (default 6): under the load of a shared 2-core machine the
-# tiers' answers were seen to lag 7 cycles once at start-up
+# tier_loss_timeout_s stays at its default (6 cycles): benchmarks/bench_safe_stand.py shows that
+# holding the last reference 12 cycles before the safe stand can tip the robot (4/6 stood), 6 do not
 
 
 def realtime_graph(procs, log_dir, duration_s: float):
@@ -30,7 +30,7 @@ def realtime_graph(procs, log_dir, duration_s: float):
     bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "mode:=realtime",
                           "-p", f"real_time_factor:={RTF}", "-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer",
                           "-p", "controller_gait:=zmp_preview", "-p", f"duration_s:={duration_s}",
-                          "-p", "publish_fast_streams:=false", "-p", "tier_loss_timeout_s:=0.05",
+                          "-p", "publish_fast_streams:=false",
                           "-p", "start_when_subscribed:=/ground_truth/odom,/stabilizer/state,/joint_states_20ms"],
                          stdout=log_file(log_dir, "bridge"))
     return {"state_manager": sm, "gait_planner": gait, "bridge": bridge}
