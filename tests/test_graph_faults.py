@@ -158,7 +158,7 @@ def test_unstable_simulation_stops_the_bridge_with_an_event(ros_domain, procs, t
     bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "publish_fast_streams:=false",
                           "-p", f"validation_config:={cfg}", "-p", "push_at_s:=0.1",
                           "-p", "push_force_N:=[10000000.0,0.0,0.0]", "-p", "start_when_subscribed:=/events"],
-                         stdout=log_file(tmp_path, "bridge"))
+                         stdout=log_file(tmp_path, "bridge"), cwd=tmp_path)   # MuJoCo writes MUJOCO_LOG.TXT there
     probe = RosProbe()
     try:
         probe.subscribe("/events", depth=100)

@@ -73,8 +73,9 @@ def test_reject_log_counts_all_and_reports_the_first_then_one_per_period():
     assert reported[1000] == 999
 
 
-def test_mujoco_instability_is_an_event_and_a_flag():
+def test_mujoco_instability_is_an_event_and_a_flag(tmp_path, monkeypatch):
     """Fault 2: MuJoCo reset itself silently after 'Nan, Inf or huge value in QACC'."""
+    monkeypatch.chdir(tmp_path)                   # MuJoCo writes MUJOCO_LOG.TXT into the cwd
     core = BridgeCore(NaoSim(), **PERIODS)
     core.take_events()
     core.sim.apply_push("torso", np.array([1e7, 0.0, 0.0]), 0.1)   # past the core's limits on purpose
