@@ -36,7 +36,7 @@ from .cdr_template import CdrTemplate
 from .model.build_urdf import IMU_FRAME
 from .config_util import config_path, load_yaml, package_config, parameter_comments
 from .ros_util import (ParamRule, contract_publisher, contract_subscription, declare_parameters_from,
-                       msg_class, run_node)
+                       msg_class, run_node, running)
 from .validation import Rejected, check_push, check_stamp_window, load_limits
 from .validation import stamp_ns as valid_stamp_ns
 
@@ -526,7 +526,7 @@ class BridgeNode(Node):
         resend_at = now + self.p["lockstep_resend_s"]
         while self._answered_ns < ns:
             self.executor.spin_once(timeout_sec=0.05)
-            if not rclpy.ok() or self._reset_pending:
+            if not running() or self._reset_pending:
                 return
             now = time.monotonic()
             if now > resend_at:
@@ -559,7 +559,7 @@ class BridgeNode(Node):
         if not topics:
             return True
         deadline = time.monotonic() + self.p["lockstep_timeout_s"]
-        while rclpy.ok():
+        while running():
             waiting = [t for t in topics if self.pub[t].get_subscription_count() == 0]
             if not waiting:
                 return True
@@ -576,7 +576,7 @@ class BridgeNode(Node):
         tick = self.pub["/stabilizer/state" if self._stab_state is not None else "/joint_states_5ms"]
         deadline = time.monotonic() + self.p["lockstep_timeout_s"]
         self.get_logger().info(f"lockstep: waiting for the tier on {self._wait_topic}")
-        while rclpy.ok() and time.monotonic() < deadline:
+        while running() and time.monotonic() < deadline:
             if self._tier_sub.get_publisher_count() > 0 and tick.get_subscription_count() > 0:
                 return True
             self.executor.spin_once(timeout_sec=0.05)
@@ -599,7 +599,7 @@ class BridgeNode(Node):
         step0 = self.core.step_index
         diag_period = self.p["diagnostics_period_s"]
         next_diag = wall0 + diag_period
-        while rclpy.ok():
+        while running():
             if self.paused:
                 ex.spin_once(timeout_sec=0.01)
                 wall0, step0 = time.monotonic(), self.core.step_index

@@ -182,28 +182,43 @@ SPIN_POLL_S = 0.1
 TEARDOWN_BOUND_S = 3.0
 
 
+_STOP = {"signal": None}
+
+
+def stop_requested() -> bool:
+    """True once SIGINT or SIGTERM arrived (see :func:`running`)."""
+    return _STOP["signal"] is not None
+
+
+def running() -> bool:
+    """What a node's own loops check instead of ``rclpy.ok()``: the context is up and no stop
+    signal arrived."""
+    import rclpy
+    return _STOP["signal"] is None and rclpy.ok()
+
+
 def _stop_on_signals():
-    """SIGINT and SIGTERM raise KeyboardInterrupt in the main thread (once; a second signal
-    during the teardown is ignored).
+    """SIGINT and SIGTERM set a flag that the spin loops check (:func:`running`).
 
     Why not rclpy's own handlers: they shut the context down from a separate thread while the
     executor may be inside rcl_wait, which was seen to hang nodes for longer than
     start_graph.sh's grace period (issue 12 fault 11: the state manager did not stop on SIGINT
-    within 10 s in 2 of 4 run.sh runs; the test fixtures had the same hang, commit 754ca2b)."""
+    within 10 s in 2 of 4 run.sh runs; the test fixtures had the same hang, commit 754ca2b).
+    Why not raise KeyboardInterrupt from the handler: raised inside rclpy's pybind11 calls (taking
+    a message) it turns into a RuntimeError and the node exits 1 (seen in
+    tests/test_graph_faults.py)."""
     import signal
 
     def on_signal(signum, frame):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise KeyboardInterrupt(signal.Signals(signum).name)
+        _STOP["signal"] = signum
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
 
 def spin_until_stopped(executor) -> None:
-    """``executor.spin()`` that lets the signal handler in every ``SPIN_POLL_S``."""
-    while True:
+    """``executor.spin()`` that comes back every ``SPIN_POLL_S`` to see whether a stop was asked."""
+    while running():
         executor.spin_once(timeout_sec=SPIN_POLL_S)
 
 
@@ -251,10 +266,14 @@ def run_node(make_node, args=None, body=None, label: str | None = None, executor
         try:
             if body is None:
                 spin_until_stopped(ex)
+                rc = 0
+                return rc
             rc = body(node)
+            if stop_requested():
+                rc = 0             # stopped by a signal: a clean stop, whatever the loop returned
             return rc
         except Exception:
-            if not rclpy.ok():
+            if not rclpy.ok() or stop_requested():
                 # the context was shut down between a check and a publish: a clean stop
                 rc = 0
                 return rc
