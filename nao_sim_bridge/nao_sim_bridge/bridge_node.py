@@ -547,10 +547,11 @@ class BridgeNode(Node):
         self._consecutive_timeouts = 0
 
     def _flush_reports(self, timeout_s: float = 1.0) -> None:
-        """Before exiting: wait (bounded) until the subscribers acknowledged the last /events and
-        /diagnostics, so the final counts and the reason of a stop reach them."""
+        """Before exiting: wait (bounded) until the subscribers acknowledged the last /events,
+        /diagnostics and ground truth, so the final counts, the reason of a stop and the last
+        samples reach them."""
         from rclpy.duration import Duration
-        for name in ("/events", "/diagnostics"):
+        for name in ("/events", "/diagnostics", "/ground_truth/com", "/ground_truth/odom"):
             self.pub[name].wait_for_all_acked(Duration(seconds=timeout_s))
 
     def _wait_for_listeners(self) -> bool:
