@@ -87,4 +87,4 @@ fi
 echo
 ros2 bag info "$bag"
 echo
-python3 -m nao_gait_nodes.bag_report "$bag" --command "$vx" "$vy"
+python3 -m nao_gait_nodes.bag_report "$bag" --command "$vx" "$vy" "$wz" --gait "$gait"

@@ -16,7 +16,7 @@ r_x_m: 0.0                   # r_x: sagittal offset of the pendulum origin from 
 r_y_m: -0.0096
 eps_s: 1.0e-6                # epsilon of Algorithm 1 (|Δt_e| < eps)
 max_iterations: 50           # Algorithm 1 safety bound (it converges in a few)
-max_speed_x_mps: 0.3         # max forward speed (thesis / rUNSWift 0.3 m/s)
+max_speed_x_mps: 0.35        # max forward speed (thesis / rUNSWift 0.3 m/s; raised so the thesis's 32.50 cm/s is not clamped)
 max_speed_back_mps: 0.15     # max backward speed (B-Human 150 mm/s)
 max_speed_y_mps: 0.15        # max sideward speed
 max_turn_radps: 1.0          # max turn rate
@@ -40,3 +40,6 @@ max_innovation_mps: 0.05     # bound of the velocity innovation per plan
 double_support_height_m: 0.002
 horizon_s: 1.0               # length of each returned Plan
 plan_dt_s: 0.01              # sampling of the Plan
+stop_settle_s: 0.6           # ASSUMPTION: on a zero command, time to bring the CoM to rest above the feet (about two steps)
+stop_stance_tolerance_m: 0.015  # ASSUMPTION: the walk stops once the swing foot lands this close to the standing stance
+plan_period_s: 0.02          # how often plan() runs (the 20 ms planner tier, Honda paper): the bias filter's step
