@@ -93,18 +93,30 @@ def contact_parameters(m_r_kg: float, g_mps2: float, r_s_m: float, mu_s: float, 
         K = (1 - d) g / r_s = (1 - d) k_s / m_r   [1/s^2],
         B = 2 zeta sqrt(K)                       [1/s]   (zeta: damping ratio of the sink dynamics).
 
+    Dynamic stiffness: the same equation, under an extra force F on the resting mass m_r,
+    reads (m_r / (1 - d)) r'' = -k_s r - (m_r B / (1 - d)) r' + F: the static compliance is the
+    thesis's 1 / k_s, but MuJoCo's impedance lets only (1 - d) of the force into the sink,
+    which acts as if the mass were m_r / (1 - d). So the contact oscillates at
+    omega = sqrt(K) = sqrt((1 - d) g / r_s), not at the thesis spring's sqrt(k_s / m_r) =
+    sqrt(g / r_s): the dynamic stiffness m_r omega^2 is (1 - d) k_s (d = 0.95: k_s / 20, the
+    frequency 1 / sqrt(1 - d) = 4.47 x lower; this is issue 8's "4.5 x"). No choice of
+    (K, B) meets both the static and the dynamic figure with d < 1; d -> 0 meets both
+    (measured, tests/test_contact.py). The default keeps d = 0.95 (see config/sim.yaml).
+
     Caveat (measured, tests/test_sim.py::test_static_sink_matches_r_s): MuJoCo builds R from
     a diagonal approximation of A (dof_invweight), so the realized sink differs from r_s by
     that approximation's error (about +25 % for the standing NAO on 8 corner contacts).
 
-    Friction: MuJoCo has one Coulomb coefficient per contact (no separate static and
-    kinetic values), taken as mu_s (stick is what walking relies on); with the thesis's
-    mu_s = mu_k = 1000 nothing is lost. ``friction_used`` overrides it when the solver
+    Friction: MuJoCo has one Coulomb coefficient per contact, taken as mu_s here; where
+    mu_s != mu_k, NaoSim switches it per step by slip speed (:class:`StickSlipFriction`).
+    With the thesis's mu_s = mu_k = 1000 nothing is switched. ``friction_used`` overrides it when the solver
     needs a different value (see tests/test_sim.py::test_thesis_friction_holds_the_foot).
 
     Contacts use condim 3 (sliding friction only), so the torsional and rolling entries are 0.
 
-    Returns dict(solref=(2,), solimp=(5,), friction=(3,), k_s=N/m, sink_m=r_s).
+    Returns dict(solref=(2,), solimp=(5,), friction=(3,), k_s=N/m, sink_m=r_s,
+    k_dyn=(1 - d) k_s [N/m], omega_rad_s=sqrt(K) [rad/s] (exact for one contact row; several
+    coupled contacts on one body differ by MuJoCo's diagonal approximation, see above).
     """
     for name, v in (("m_r_kg", m_r_kg), ("g_mps2", g_mps2), ("r_s_m", r_s_m),
                     ("mu_s", mu_s), ("mu_k", mu_k), ("damping_ratio", damping_ratio)):
@@ -118,7 +130,58 @@ def contact_parameters(m_r_kg: float, g_mps2: float, r_s_m: float, mu_s: float, 
     mu = mu_s if friction_used is None else float(friction_used)
     return {"solref": np.array([-K, -B]),
             "solimp": np.array([impedance_d, impedance_d, 0.001, 0.5, 2.0]),
-            "friction": np.array([mu, 0.0, 0.0]), "k_s": k_s, "sink_m": r_s_m}
+            "friction": np.array([mu, 0.0, 0.0]), "k_s": k_s, "sink_m": r_s_m,
+            "k_dyn": (1.0 - impedance_d) * k_s, "omega_rad_s": math.sqrt(K)}
+
+
+class StickSlipFriction:
+    """Static and kinetic friction as two coefficients, switched by slip speed every physics step.
+
+    The thesis (seed 000, "Foot-to-ground forces") has friction with a static coefficient mu_s
+    and a kinetic one mu_k (Simscape's contact library). MuJoCo has one Coulomb coefficient per
+    contact, so this class switches it: before each step, per geom (the soles),
+
+        v_t = |(v_x, v_y)| of the geom's centre (world frame; the floor is the plane z = 0, at rest)
+        mu  = mu_k if v_t > v_slip else mu_s
+
+    and writes mu into ``model.geom_friction[g, 0]``. The geom gets a higher ``geom_priority``
+    than the floor, so its coefficient is the contact's (MuJoCo otherwise mixes by max, and the
+    floor's mu_s would win). The switch uses the state at the start of the step (explicit, one
+    step = 0.5 ms late), and only scalar work per geom: one ``mj_objectVelocity`` and a compare.
+    The geom centre's speed stands for the contact points' slip (a sole is 1 cm thick; a foot
+    rotating about a contact point while in contact makes the two differ).
+    """
+
+    def __init__(self, model, data, geoms, mu_s: float, mu_k: float, slip_speed_mps: float,
+                 floor_geom: Optional[int] = None):
+        for name, v in (("mu_s", mu_s), ("mu_k", mu_k), ("slip_speed_mps", slip_speed_mps)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"stick/slip parameter {name} must be a positive finite number, got {v!r}")
+        self.model, self.data = model, data
+        self.geoms = [int(g) for g in geoms]
+        self.mu_s, self.mu_k, self.v_slip = float(mu_s), float(mu_k), float(slip_speed_mps)
+        top = int(model.geom_priority[floor_geom]) if floor_geom is not None else int(model.geom_priority.max())
+        for g in self.geoms:
+            model.geom_priority[g] = top + 1
+            model.geom_friction[g, 0] = self.mu_s
+        self._v = np.zeros(6)
+        self.reset()
+
+    def reset(self) -> None:
+        """Every geom sticking (mu_s), as at rest."""
+        self.sliding = [False] * len(self.geoms)
+        for g in self.geoms:
+            self.model.geom_friction[g, 0] = self.mu_s
+
+    def update(self) -> None:
+        """Set each geom's coefficient from its current tangential speed (call before mj_step)."""
+        m, d, v = self.model, self.data, self._v
+        for i, g in enumerate(self.geoms):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, g, v, 0)
+            slide = math.hypot(v[3], v[4]) > self.v_slip
+            if slide != self.sliding[i]:
+                self.sliding[i] = slide
+                m.geom_friction[g, 0] = self.mu_k if slide else self.mu_s
 
 
 class NaoSim:
@@ -219,6 +282,12 @@ class NaoSim:
             m.geom_solref[g] = self.contact["solref"]
             m.geom_solimp[g] = self.contact["solimp"]
             m.geom_friction[g] = self.contact["friction"]
+        # two coefficients only where they differ (mu_s == mu_k keeps one, and the step loop unchanged)
+        self._stick_slip = None
+        if c["friction_used"] is None and float(c["mu_s"]) != float(c["mu_k"]):
+            self._stick_slip = StickSlipFriction(m, self.data, list(self._sole_geom.values()),
+                                                 float(c["mu_s"]), float(c["mu_k"]),
+                                                 c["slip_speed_mps"], self._floor)
 
     @property
     def keyframes(self) -> Tuple[str, ...]:
@@ -251,6 +320,8 @@ class NaoSim:
         self._slewing = False
         self._pushes.clear()
         self.data.xfrc_applied[:] = 0.0
+        if self._stick_slip is not None:
+            self._stick_slip.reset()
         self.set_stiffness(np.ones(26))
         mujoco.mj_forward(self.model, self.data)
 
@@ -340,6 +411,8 @@ class NaoSim:
                 ctrl += err
                 if not err.any():
                     self._slewing = False
+            if self._stick_slip is not None:
+                self._stick_slip.update()
             if self._pushes:
                 d.xfrc_applied[:] = 0.0
                 for p in self._pushes:

@@ -10,8 +10,17 @@ contact:
   mu_s: 1000.0                # static friction coefficient (thesis: mu_s = 1000)
   mu_k: 1000.0                # kinetic friction coefficient (thesis: mu_k = 1000)
   impedance_d: 0.95           # MuJoCo solimp constant impedance d (dmin = dmax = d); MuJoCo's default dmax
+                              # The sink under m g is r_s for any d, but the dynamic stiffness is (1 - d) k_s
+                              # (contact oscillates sqrt(1/(1-d)) = 4.47 x slower than the thesis spring; see
+                              # sim.contact_parameters). d -> 0 approaches k_s dynamically too; 0.95 kept so
+                              # walking and the reference bags stay as measured (issue 8 report i8c).
   damping_ratio: 1.0          # zeta of the foot spring; thesis gives none; critical damping
   friction_used: null         # null = use the thesis value; a number overrides (see sim.contact_parameters)
+  slip_speed_mps: 0.005       # stick/slip switch (sim.StickSlipFriction), used only where mu_s != mu_k: a sole
+                              # whose tangential speed exceeds this slides at mu_k, else it sticks at mu_s.
+                              # ASSUMPTION: the thesis gives no threshold (Simscape's contact library has one,
+                              # its value is not in the slides); 5 mm/s is far above MuJoCo's creep of a
+                              # standing foot (~0 at impratio 100) and below any real slide.
   impratio: 100.0             # MuJoCo opt.impratio (elliptic cone): friction-row / normal-row impedance ratio.
                               # MuJoCo's friction is soft, so a foot under sustained sideways load creeps
                               # (measured: 1.5 mm/s at impratio 1 under a 6 N push, ~0 at 100). The thesis's

@@ -1,0 +1,112 @@
+"""Contact and friction (issue 8 item 4): the foot spring's dynamic stiffness and the
+static / kinetic friction switch (nao_sim_bridge.sim.contact_parameters, StickSlipFriction)."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from nao_sim_bridge.contact_probe import body_on_floor, sphere_sink_and_omega
+from nao_sim_bridge.sim import NaoSim, StickSlipFriction, contact_parameters
+
+G = 9.81
+DT = 0.0005            # the bridge's physics step (config/sim.yaml)
+M_NAO = 5.35975        # NaoSim().total_mass() (checked in test_nao_default_has_one_coefficient)
+R_S = 0.001            # config/sim.yaml contact.r_s_m
+
+
+def _body_on_floor(mass, contact, geom="sphere", friction=None, z0=0.05):
+    return body_on_floor(mass, contact, DT, 100.0, G, geom, friction, z0)
+
+
+@pytest.mark.parametrize("d_imp", [0.95, 0.5, 0.01])
+def test_dynamic_stiffness_is_one_minus_d_of_k_s(d_imp):
+    """Static sink = r_s (k_s = m g / r_s) for every d; dynamic stiffness m w^2 = (1 - d) k_s."""
+    c, sink, omega = sphere_sink_and_omega(M_NAO, R_S, d_imp, zeta=0.05, g_mps2=G, dt_s=DT)
+    assert sink == pytest.approx(R_S, rel=0.01)
+    assert omega == pytest.approx(c["omega_rad_s"], rel=0.01)
+    k_dyn = M_NAO * omega ** 2
+    assert k_dyn == pytest.approx(c["k_dyn"], rel=0.02)
+    assert c["k_dyn"] == pytest.approx((1 - d_imp) * c["k_s"])
+    if d_imp == 0.95:   # the default: issue 8's "4.5 x" is the frequency ratio, 20 x in stiffness
+        assert math.sqrt(G / R_S) / omega == pytest.approx(1 / math.sqrt(0.05), rel=0.01)
+    if d_imp == 0.01:   # d -> 0: the thesis's spring also dynamically
+        assert k_dyn == pytest.approx(c["k_s"], rel=0.02)
+
+
+def _block(mu_s, mu_k, v_slip=0.005):
+    c = contact_parameters(1.0, G, R_S, mu_s, mu_k, 0.95, 1.0)
+    m, d = _body_on_floor(1.0, c, geom="box", friction=mu_s, z0=0.05 - 0.00025)
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "g")
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    ss = StickSlipFriction(m, d, [g], mu_s, mu_k, v_slip, floor) if mu_s != mu_k else None
+    for _ in range(2000):            # settle
+        if ss:
+            ss.update()
+        mujoco.mj_step(m, d)
+    return m, d, ss
+
+
+def _push(m, d, ss, force_of_t, n):
+    x, v = np.empty(n), np.empty(n)
+    for i in range(n):
+        d.xfrc_applied[1, 0] = force_of_t(i * DT)
+        if ss:
+            ss.update()
+        mujoco.mj_step(m, d)
+        x[i], v[i] = d.qpos[0], d.qvel[0]
+    return x, v
+
+
+MU_S, MU_K = 0.6, 0.3
+
+
+def test_block_sticks_below_static_level():
+    """F = 0.45 m g (between mu_k m g and mu_s m g) from rest: the block stays (mu_s holds);
+    with one coefficient mu_k it slides (the control that makes the check able to fail)."""
+    f = 0.45 * G
+    m, d, ss = _block(MU_S, MU_K)
+    x0 = d.qpos[0]
+    x, v = _push(m, d, ss, lambda t: f, 2000)
+    # MuJoCo's friction is soft: 0.12 mm elastic give, then a creep of 16 um/s (measured), far
+    # below the 5 mm/s slip threshold, so the block never switches to mu_k
+    assert abs(x[-1] - x0) < 3e-4 and abs(v[-1]) < 1e-4 and not ss.sliding[0]
+    m, d, _ = _block(MU_K, MU_K)
+    x0 = d.qpos[0]
+    x, _ = _push(m, d, None, lambda t: f, 2000)
+    assert x[-1] - x0 > 0.05
+
+
+def test_block_breaks_away_at_mu_s_and_slides_at_mu_k():
+    """Force ramped at 1 N/s: breakaway at F = mu_s m g, then acceleration (F - mu_k m g) / m."""
+    rate = 1.0     # N/s
+    m, d, ss = _block(MU_S, MU_K)
+    n = int(7.0 / DT)
+    x, v = _push(m, d, ss, lambda t: rate * t, n)
+    i_break = int(np.argmax(v > ss.v_slip))
+    assert v[i_break] > ss.v_slip
+    f_break = rate * i_break * DT
+    # until the switch the block slides at the mu_s level, a = (F - mu_s m g) / m = rate (t - t_b) / m,
+    # so it reaches v_slip sqrt(2 v_slip m / rate) = 0.1 s (0.1 N) after breaking away
+    assert f_break == pytest.approx(MU_S * G + rate * math.sqrt(2 * ss.v_slip * 1.0 / rate), rel=0.005)
+    # after breakaway, over 0.5 s windows: a = F(t)/m - mu_k g (kinetic level, not mu_s)
+    t = np.arange(1, n + 1) * DT
+    j0, j1 = i_break + int(0.2 / DT), i_break + int(0.7 / DT)
+    a_meas = (v[j1] - v[j0]) / (t[j1] - t[j0])
+    a_kin = rate * 0.5 * (t[j0] + t[j1]) - MU_K * G
+    assert a_meas == pytest.approx(a_kin, rel=0.02)
+    assert ss.sliding[0]
+
+
+def test_nao_default_has_one_coefficient():
+    """mu_s = mu_k (the thesis's 1000 / 1000, the default): no switch, the step loop unchanged."""
+    s = NaoSim()
+    assert s.total_mass() == pytest.approx(M_NAO)
+    assert s._stick_slip is None
+    s2 = NaoSim({"contact": {"mu_s": 2.0, "mu_k": 0.5}})
+    soles = list(s2._sole_geom.values())
+    assert s2._stick_slip is not None
+    assert np.all(s2.model.geom_priority[soles] > s2.model.geom_priority[s2._floor])
+    s2.step(200)                     # standing: the soles stick at mu_s
+    assert s2._stick_slip.sliding == [False, False]
+    assert np.all(s2.model.geom_friction[soles, 0] == 2.0)
