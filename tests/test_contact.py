@@ -110,3 +110,21 @@ def test_nao_default_has_one_coefficient():
     s2.step(200)                     # standing: the soles stick at mu_s
     assert s2._stick_slip.sliding == [False, False]
     assert np.all(s2.model.geom_friction[soles, 0] == 2.0)
+
+
+def test_friction_table_cell_and_layout():
+    """One short table cell per kind: a switched pair records steps at mu_k, the default pair none;
+    tables() puts rows at mu_s and columns at mu_k."""
+    from nao_gait_nodes import friction_table as ft
+    cfg = ft.load_config("friction_table")
+    cfg["duration_s"] = 0.6
+    switched = ft.friction_run((10.0, 1.0, cfg))
+    default = ft.friction_run((1000.0, 1000.0, cfg))
+    assert 0.0 < switched["slide_share"] < 1.0 and default["slide_share"] == 0.0
+    assert switched["fallen_s"] is None and switched["distance_m"] > 0.0
+    mus = [float(m) for m in cfg["mu_values"]]
+    t = ft.tables([switched, default], mus)
+    assert t["distance_m"][mus.index(10.0), mus.index(1.0)] == switched["distance_m"]
+    assert np.isnan(t["distance_m"][mus.index(1.0), mus.index(10.0)])
+    com = np.array([[0.0, 0.0, 0.3], [0.3, 0.4, 0.3]])
+    assert ft.walking_distance_m(com) == pytest.approx(0.5)

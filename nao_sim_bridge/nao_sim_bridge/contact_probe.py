@@ -67,13 +67,14 @@ def sphere_sink_and_omega(mass_kg: float, r_s_m: float, impedance_d: float, zeta
     return c, 0.05 - z_rest, _omega_n(z, dt_s, zeta)
 
 
-def nao_sink_and_omega(impedance_d: float, zeta: float = 0.05, settle_s: float = 1.0,
-                       ring_s: float = 0.5, push_N: float = 50.0, push_s: float = 0.002
+def nao_sink_and_omega(impedance_d: float, zeta: float = 0.05, settle_s: float = 5.0,
+                       ring_s: float = 1.5, push_N: float = 50.0, push_s: float = 0.002
                        ) -> Tuple[dict, float, float]:
     """The standing NAO (servos on, config/sim.yaml otherwise): mean penetration of its 8 sole
     contacts after settle_s, then omega_n of that mean's ring after a short downward push on
     the torso. The legs' servo compliance is in series with the contact, so omega_n is at most
-    the contact's own. Returns (sim.contact, sink [m], omega_n [rad/s])."""
+    the contact's own. settle_s outlasts the ring-down (1 / (zeta omega_n) <= 0.9 s).
+    Returns (sim.contact, sink [m], omega_n [rad/s])."""
     s = NaoSim({"contact": {"impedance_d": impedance_d, "damping_ratio": zeta}})
     d = s.data
     soles = set(s._sole_geom.values())

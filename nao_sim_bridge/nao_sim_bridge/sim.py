@@ -141,19 +141,23 @@ class StickSlipFriction:
     and a kinetic one mu_k (Simscape's contact library). MuJoCo has one Coulomb coefficient per
     contact, so this class switches it: before each step, per geom (the soles),
 
-        v_t = |(v_x, v_y)| of the geom's centre (world frame; the floor is the plane z = 0, at rest)
+        v_t = |(v_x, v_y)| of the slip point (world frame; the floor is the plane z = 0, at rest):
+              the net contact force's point p where a contact sensor is given and reads a force
+              (v_p = v_c + w x (p - c), so a foot rolling over its toe is not "sliding"),
+              else the geom's centre c
         mu  = mu_k if v_t > v_slip else mu_s
 
     and writes mu into ``model.geom_friction[g, 0]``. The geom gets a higher ``geom_priority``
     than the floor, so its coefficient is the contact's (MuJoCo otherwise mixes by max, and the
     floor's mu_s would win). The switch uses the state at the start of the step (explicit, one
-    step = 0.5 ms late), and only scalar work per geom: one ``mj_objectVelocity`` and a compare.
-    The geom centre's speed stands for the contact points' slip (a sole is 1 cm thick; a foot
-    rotating about a contact point while in contact makes the two differ).
+    step = 0.5 ms late; the sensor is the previous step's), and only scalar work per geom: one
+    ``mj_objectVelocity``, a cross product and a compare.
     """
 
     def __init__(self, model, data, geoms, mu_s: float, mu_k: float, slip_speed_mps: float,
-                 floor_geom: Optional[int] = None):
+                 floor_geom: Optional[int] = None, force_sensor_adr: Optional[list] = None):
+        """``force_sensor_adr``: per geom, the sensordata address of a contact force sensor (3
+        values, then its point (3)): the slip point, and the in-contact count of ``slide_share``."""
         for name, v in (("mu_s", mu_s), ("mu_k", mu_k), ("slip_speed_mps", slip_speed_mps)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"stick/slip parameter {name} must be a positive finite number, got {v!r}")
@@ -165,20 +169,45 @@ class StickSlipFriction:
             model.geom_priority[g] = top + 1
             model.geom_friction[g, 0] = self.mu_s
         self._v = np.zeros(6)
+        self._fadr = None if force_sensor_adr is None else [int(a) for a in force_sensor_adr]
         self.reset()
 
     def reset(self) -> None:
         """Every geom sticking (mu_s), as at rest."""
         self.sliding = [False] * len(self.geoms)
+        self.slide_steps = [0] * len(self.geoms)     # steps at mu_k while in contact (all steps without sensors)
+        self.contact_steps = [0] * len(self.geoms)   # steps in contact (all steps without sensors)
         for g in self.geoms:
             self.model.geom_friction[g, 0] = self.mu_s
 
+    def slide_share(self) -> float:
+        """Share of the in-contact geom-steps spent at mu_k (0 before any contact)."""
+        n = sum(self.contact_steps)
+        return float(sum(self.slide_steps)) / n if n else 0.0
+
     def update(self) -> None:
         """Set each geom's coefficient from its current tangential speed (call before mj_step)."""
-        m, d, v = self.model, self.data, self._v
+        m, d, v, fadr = self.model, self.data, self._v, self._fadr
         for i, g in enumerate(self.geoms):
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, g, v, 0)
-            slide = math.hypot(v[3], v[4]) > self.v_slip
+            vx, vy = v[3], v[4]
+            if fadr is not None:
+                a = fadr[i]
+                sd = d.sensordata
+                if sd[a + 2] != 0.0 or sd[a] != 0.0:     # in contact: slip at the net-force point p
+                    c = d.geom_xpos[g]
+                    rx, ry, rz = sd[a + 3] - c[0], sd[a + 4] - c[1], sd[a + 5] - c[2]
+                    vx += v[1] * rz - v[2] * ry           # v_p = v_c + w x (p - c)
+                    vy += v[2] * rx - v[0] * rz
+                    slide = math.hypot(vx, vy) > self.v_slip
+                    self.contact_steps[i] += 1
+                    self.slide_steps[i] += slide
+                else:
+                    slide = math.hypot(vx, vy) > self.v_slip
+            else:
+                slide = math.hypot(vx, vy) > self.v_slip
+                self.contact_steps[i] += 1
+                self.slide_steps[i] += slide
             if slide != self.sliding[i]:
                 self.sliding[i] = slide
                 m.geom_friction[g, 0] = self.mu_k if slide else self.mu_s
@@ -287,7 +316,8 @@ class NaoSim:
         if c["friction_used"] is None and float(c["mu_s"]) != float(c["mu_k"]):
             self._stick_slip = StickSlipFriction(m, self.data, list(self._sole_geom.values()),
                                                  float(c["mu_s"]), float(c["mu_k"]),
-                                                 c["slip_speed_mps"], self._floor)
+                                                 c["slip_speed_mps"], self._floor,
+                                                 [self._s_contact[sd].start for sd in SIDES])
 
     @property
     def keyframes(self) -> Tuple[str, ...]:
