@@ -60,6 +60,7 @@ class ModePlanner:
         self._last: Optional[ModeResult] = None
         self.selected = self.modes[0]
         self._imu_applied = np.zeros(2)
+        self._v_plan = np.zeros(2)      # the ramped command the steps are planned for (start from rest)
         self.events = []
         self.history = []
         if self._evaluator is None:
@@ -117,7 +118,7 @@ class ModePlanner:
             if self.f_next is None or self.next_side is None:   # no plan committed: nominal
                 half = 0.5 * float(c["foot_spacing_y_m"])
                 side = -cur.side if alternates else cur.side
-                frame = cur.pose - np.array([0.0, cur.side * half]) + self._cmd * cur.T
+                frame = cur.pose - np.array([0.0, cur.side * half]) + self._v_plan * cur.T
                 self.f_next, self.next_side = frame + np.array([0.0, side * half]), side
             if self.next_side == -cur.side:
                 self.swing_from = cur.pose.copy()
@@ -126,8 +127,20 @@ class ModePlanner:
             self.current = Step(side=self.next_side, pose=np.asarray(self.f_next, float).copy(),
                                 t_start=cur.t_end, T=self.T_next, mode=self.next_mode,
                                 zmp_from=cur.pose + zoff)
+            self._ramp_command(self.current.T)
             self.f_next, self.next_side = None, None
             self.T_next = float(c["step_duration_s"])
+
+    def _ramp_command(self, T: float) -> None:
+        """Per step, the planned command approaches the user's by at most a T (start from rest).
+
+        Honda's footsteps are v_des + v_offset,i for a robot already walking at v_des; from a
+        standing start the NAO cannot take a full-speed step (MEASURED: 0.2 m/s from t = 0 placed
+        the first landing 0.12 m ahead after the 0.6 s weight shift and fell at 1.4 s). The ramp
+        keeps each step's advance inside the walking step limits while the DCM accelerates."""
+        a = float(self.cfg["command_accel_mps2"])
+        d = self._cmd - self._v_plan
+        self._v_plan = self._v_plan + np.clip(d, -a * T, a * T)
 
     def plan(self, t_s: float, state: RobotState) -> Plan:
         c = self.cfg
@@ -146,7 +159,7 @@ class ModePlanner:
         m = self._mass()
         inp = PlannerInput(t_now=t, x0=np.array([[com[0], vel[0]], [com[1], vel[1]]]), z=z, z_dot=float(vel[2]),
                            tau_virt=m * z * virt, current=cur, other_pose=self.swing_from.copy(),
-                           v_des=self._cmd.copy(), period=period, T_next=self.T_next,
+                           v_des=self._v_plan.copy(), period=period, T_next=self.T_next,
                            f_next=None if self.f_next is None else np.asarray(self.f_next).copy(),
                            theta0=self._theta_at(t, 0), theta_d0=self._theta_at(t, 1))
         results = self._evaluator.evaluate(inp)
