@@ -73,6 +73,7 @@ def run_one(task: dict) -> dict:
     log = run_scenario(sc, {"gait": "mode_planner", "gait_config": gc, "log_every_n": 10})
     return {"task": task, "fallen": log.fallen, "t": log.t, "torso_rpy": log.torso_rpy, "com": log.com,
             "foot_force": log.foot_force, "effort": log.effort, "history": log.gait_history,
+            "joint_vel": log.joint_vel, "servo_tau_s": log.servo_tau_s, "servo_w0": log.servo_w0,
             "l_sole": log.l_sole, "r_sole": log.r_sole, "support": log.support, "wall_s": log.wall_s,
             "scenario": log.scenario}
 
@@ -145,23 +146,18 @@ def mode_switches(history) -> dict:
 
 
 def _flight_summary(r, mass):
-    ph = metrics.flight_phases(r["t"], r["foot_force"], mass)
-    from nao_sim_bridge.model import MODEL_XML
-    import mujoco
+    """Flight phases (metrics.flight_phases) and where the servos limit (metrics.servo_saturation:
+    the DC motor's torque-speed line of the run's servo model, per joint)."""
     from nao_sim_bridge import contract
-    model = mujoco.MjModel.from_xml_path(str(MODEL_XML))
-    lim = {}
-    for j in ("LKneePitch", "LAnklePitch", "RKneePitch", "RAnklePitch"):
-        aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
-        lim[j] = float(model.actuator_forcerange[aid, 1]) if aid >= 0 else float("nan")
-    idx = {j: contract.JOINT_NAMES.index(j) for j in lim}
-    eff = np.asarray(r["effort"])
-    sat = {j: float(np.mean(np.abs(eff[:, i]) >= 0.98 * lim[j])) for j, i in idx.items()}
-    peak = {j: float(np.max(np.abs(eff[:, i]))) for j, i in idx.items()}
+    ph = metrics.flight_phases(r["t"], r["foot_force"], mass)
+    sat = metrics.servo_saturation(r["effort"], r["joint_vel"], r["servo_tau_s"], r["servo_w0"],
+                                   contract.JOINT_NAMES)
+    by = {row["joint"]: row for row in sat}
+    legs = [by[j] for j in ("LKneePitch", "LAnklePitch", "LHipPitch", "RKneePitch", "RAnklePitch", "RHipPitch")]
     return {"mode": r["task"]["fixed_mode"], "fallen": r["fallen"], "flights": ph,
             "n_flights": len(ph), "longest_flight_s": max((b - a for a, b in ph), default=0.0),
             "min_foot_force_sum_N": float(np.min(np.asarray(r["foot_force"]).sum(axis=1))),
-            "torque_limit_Nm": lim, "peak_torque_Nm": peak, "share_at_limit": sat}
+            "servo_saturation": sat[:6], "leg_pitch_saturation": legs}
 
 
 def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
@@ -185,13 +181,12 @@ def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
                                      n=sw["mode_changes"], rh=sw["run_hop_switches"])
     fl = [_flight_summary(r, mass) for r in flights]
     ftab = ["| forced mode (3 s on the spot) | fell at [s] | flights ≥ 20 ms | longest [s] | min Σ foot force [N] | "
-            "peak knee / ankle torque [N m] (limit) | share of samples at the knee limit |", "|---|---|---|---|---|---|---|"]
+            "most saturated joints (share at torque line / at speed; peak τ/τ_s, ω/ω_0) |", "|---|---|---|---|---|---|"]
     for f in fl:
+        top = "; ".join(f"{x['joint']} {x['torque_sat']:.2f}/{x['speed_sat']:.2f} ({x['peak_torque_ratio']:.2f}, "
+                        f"{x['peak_speed_ratio']:.2f})" for x in f["servo_saturation"][:3])
         ftab.append(f"| {f['mode']} | {f['fallen'] if f['fallen'] is not None else 'no fall'} | {f['n_flights']} | "
-                    f"{f['longest_flight_s']:.3f} | {f['min_foot_force_sum_N']:.2f} | "
-                    f"{f['peak_torque_Nm']['LKneePitch']:.2f} / {f['peak_torque_Nm']['LAnklePitch']:.2f} "
-                    f"({f['torque_limit_Nm']['LKneePitch']:.2f} / {f['torque_limit_Nm']['LAnklePitch']:.2f}) | "
-                    f"{f['share_at_limit']['LKneePitch']:.2f} |")
+                    f"{f['longest_flight_s']:.3f} | {f['min_foot_force_sum_N']:.2f} | {top} |")
     (out / "results.json").write_text(json.dumps({"mass_kg": mass, "z0_m": z0, "sweeps": rows, "flight": fl,
                                                   "impulses_tried_Ns": impulses}, indent=1, default=float))
     experiment_plots.timeline(out / "timeline.png", sweeps, mass)
