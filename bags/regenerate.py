@@ -3,7 +3,7 @@
 
     source ros_ws/env.sh && python bags/regenerate.py [NAME ...] [--domain N]
 
-NAME: standing, push_standing, walk_zmp, walk_dmp (default: all). Each bag is recorded into a
+NAME: standing, push_standing, walk_zmp, walk_dmp, push_mode_planner (default: all). Each bag is recorded into a
 temporary folder, checked (every stamped stream holds exactly the samples a run of that
 sim duration publishes, each once, on the sample grid; the bridge's last /diagnostics
 ``published_*`` counts equal the bag's counts; no lockstep resend or timeout; /events
@@ -32,6 +32,10 @@ when the recorder listens:
   before, keeps both copies: in walk_zmp the bridge's t = 0 sample may be there twice,
   byte-identical (the check allows exactly that and nothing else; the bridge's
   published_* counts, resend included, equal the bag's counts).
+* push_mode_planner: the same walking graph with the mode planner node
+  (``ros2 run mode_planner_node mode_planner``) in place of the gait node, stepping on the
+  spot and pushed forward at the end of its 4th step; /planner/mode (unstamped
+  DiagnosticStatus, one per planner cycle) is recorded too.
 """
 from __future__ import annotations
 
@@ -68,6 +72,12 @@ WALK_TOPICS = ["/clock", *MID, *SLOW, *TIER_TOPICS, "/events", "/diagnostics"]
 #: a 1.0 N s forward push at the torso: 10 N for 0.1 s at t = 0.5 s
 PUSH = {"t_s": 0.5, "body": "torso", "force_N": [10.0, 0.0, 0.0], "duration_s": 0.1}
 WALK_COMMAND = [0.1, 0.0, 0.0]
+#: the mode planner's push recovery (issue #9): 2.1 N s forward (21 N for 0.1 s) at the end of the
+#: 4th step on the spot (mode_planner_node.experiments.push_times: forward_on_spot = 1.7 s).
+#: MEASURED (batch, DS6 servos, variant (c), 3 s after the push): up to 2.0 N s the stabilizer
+#: absorbs the push and the planner's cost stays 0 (nothing to replay); at 2.1 N s the planner
+#: modifies steps, selects hop and run, and the robot stays up; 2.2 N s falls at 2.57 s
+PUSH_MODE_PLANNER = {"t_s": 1.7, "body": "torso", "force_N": [21.0, 0.0, 0.0], "duration_s": 0.1}
 #: sim/wall ratio the standing pacer allows: the 0.5 ms streams (16 000 messages per sim
 #: second) come in bursts the recorder takes on 2 shared cores without a loss
 STANDING_RTF = 0.5
@@ -80,19 +90,29 @@ SCENARIOS = {
     "walk_zmp": {"duration_s": 2.0, "push": None, "walk": True, "topics": WALK_TOPICS},
     # the learned primitives (issue #10): the first 2 s of the thesis's scenario (standing, first steps)
     "walk_dmp": {"duration_s": 2.0, "push": None, "walk": True, "topics": WALK_TOPICS, "gait": "dmp"},
+    "push_mode_planner": {"duration_s": 2.6, "push": PUSH_MODE_PLANNER, "walk": True, "gait": "mode_planner",
+                          "command": [0.0, 0.0, 0.0], "topics": WALK_TOPICS + ["/planner/mode"],
+                          "unstamped": ["/planner/mode"],
+                          # a pushed planner cycle takes 0.1-0.5 s of wall time on 2 shared cores (the
+                          # descent runs): a 0.5 s resend repeated slow cycles (3 resends, measured);
+                          # 5 s still recovers the start-up race of the t = 0 sample
+                          "resend_s": 5.0},
 }
+#: the planner process per gait: (ros2 run package executable, its node name)
+PLANNER_NODES = {"mode_planner": (["mode_planner_node", "mode_planner"], "mode_planner")}
 
 
 def float_list(values) -> str:
     return "[" + ",".join(repr(float(v)) for v in values) + "]"
 
 
-def bridge_args(duration_s: float, push, walk: bool, fast: bool = True, gait: str = "zmp_preview"):
+def bridge_args(duration_s: float, push, walk: bool, fast: bool = True, gait: str = "zmp_preview",
+                resend_s: float = 0.5):
     a = [ROS2, "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "mode:=lockstep",
          "-p", "lockstep_wait_topic:=/gait/reference", "-p", "lockstep_timeout_s:=20.0",
          # the pacer waits until every subscriber is matched: no resend needed, and a resend
          # would put a second copy of a slow cycle's sample into the bag
-         "-p", f"lockstep_resend_s:={15.0 if not walk else 0.5}",
+         "-p", f"lockstep_resend_s:={15.0 if not walk else float(resend_s)!r}",
          "-p", f"duration_s:={float(duration_s)!r}"]
     if walk:
         a += ["-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer", "-p", f"controller_gait:={gait}"]
@@ -200,13 +220,15 @@ def record(name: str, sc: dict, out: Path, log_dir: Path) -> None:
         if sc["walk"]:
             prime_recorder(sc["topics"])
             procs.start("sm", [ROS2, "run", "nao_gait_nodes", "state_manager"])
-            procs.start("gait", [ROS2, "run", "nao_gait_nodes", "gait_node", "--ros-args",
+            exe, node = PLANNER_NODES.get(sc.get("gait"), (["nao_gait_nodes", "gait_node"], "gait_planner"))
+            procs.start("gait", [ROS2, "run", *exe, "--ros-args",
                                  "-p", f"gait:={sc.get('gait', 'zmp_preview')}",
-                                 "-p", f"command:={float_list(WALK_COMMAND)}"])
+                                 "-p", f"command:={float_list(sc.get('command', WALK_COMMAND))}"])
             wait_subscribed({"state_manager": ["/stabilizer/state", "/gait/plan"],
-                             "gait_planner": [*GAIT_INPUTS, "/gait/predicted_state"]})
+                             node: [*GAIT_INPUTS, "/gait/predicted_state"]})
             bridge = procs.start("bridge", bridge_args(sc["duration_s"], sc["push"], True,
-                                                       gait=sc.get("gait", "zmp_preview")))
+                                                       gait=sc.get("gait", "zmp_preview"),
+                                                       resend_s=sc.get("resend_s", 0.5)))
         else:
             bridge = procs.start("bridge", bridge_args(sc["duration_s"], sc["push"], False,
                                                        sc.get("fast", True)))
@@ -243,7 +265,7 @@ def check(name: str, sc: dict, bag: Path) -> str:
     """Raise RuntimeError unless the bag holds every sample once; return a summary line."""
     r = BagReader(bag)
     d = sc["duration_s"]
-    stamped = [t for t in sc["topics"] if t not in ("/events", "/diagnostics")]
+    stamped = [t for t in sc["topics"] if t not in ("/events", "/diagnostics", *sc.get("unstamped", ()))]
     missing = [t for t in stamped if t not in r.topics]
     if missing:
         raise RuntimeError(f"{name}: topics not recorded: {missing}")
@@ -272,8 +294,15 @@ def check(name: str, sc: dict, bag: Path) -> str:
                 raise RuntimeError(f"{name}: {t} has more repeated samples than resends ({resends})")
     for t in sc["topics"]:
         key = f"published_{t}"
-        if key in diag and t != "/diagnostics" and int(diag[key]) != r.topics.get(t).count:
-            raise RuntimeError(f"{name}: bridge published {diag[key]} on {t}, bag holds {r.topics[t].count}")
+        held = r.topics.get(t).count if t in r.topics else 0
+        if t == "/events" and sc.get("gait") in PLANNER_NODES:
+            # the mode planner node publishes its mode_change entries on /events too
+            from diagnostic_msgs.msg import DiagnosticStatus
+            from rclpy.serialization import deserialize_message
+            held = sum(1 for m in r.messages(["/events"])
+                       if deserialize_message(m.data, DiagnosticStatus).name != "mode_change")
+        if key in diag and t != "/diagnostics" and int(diag[key]) != held:
+            raise RuntimeError(f"{name}: bridge published {diag[key]} on {t}, bag holds {held}")
     events = r.topics["/events"].count if "/events" in r.topics else 0
     if sc["push"]:
         from diagnostic_msgs.msg import DiagnosticStatus

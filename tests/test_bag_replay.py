@@ -41,9 +41,12 @@ BAG_CONTENT = {
                  ["/gait/predicted_state", "/events", "/diagnostics", "/tf"]),
     "walk_dmp": (2.0, ["/clock"] + MID + SLOW + ["/gait/plan", "/gait/reference", "/stabilizer/state"],
                  ["/gait/predicted_state", "/events", "/diagnostics", "/tf"]),
+    # the mode planner's push recovery (issue #9); its replay: tests/test_mode_planner_bag_replay.py
+    "push_mode_planner": (2.6, ["/clock"] + MID + SLOW + ["/gait/plan", "/gait/reference", "/stabilizer/state"],
+                          ["/gait/predicted_state", "/planner/mode", "/events", "/diagnostics", "/tf"]),
 }
 #: the bridge may resend its t = 0 sample once in the walking graph (bags/README.md)
-RESENT_AT_START = {"walk_zmp": 1, "walk_dmp": 1}
+RESENT_AT_START = {"walk_zmp": 1, "walk_dmp": 1, "push_mode_planner": 1}
 WALK_COMMAND = "[0.1,0.0,0.0]"
 
 

@@ -107,3 +107,28 @@ def test_parallel_workers_give_the_serial_result():
         assert rp[m].e_stability == rs[m].e_stability
         np.testing.assert_array_equal(rp[m].com, rs[m].com)
         assert [s.T for s in rp[m].steps] == [s.T for s in rs[m].steps]
+
+
+def test_forward_command_from_standing_is_ramped_per_step():
+    """A 0.2 m/s command from t = 0 (issue 9b): the first, weight-shift step plans no advance, and
+    every step's advance grows by at most command_accel_mps2 * T per step (v T of the ramped
+    command), up to the command's v T. Without the ramp the first landing was 0.12 m ahead and
+    the MuJoCo NAO fell at 1.42 s (the batch run of README "Forward walking from a standing start")."""
+    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan"})
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    g.reset(_state(), l0, r0)
+    g.set_command(0.2, 0.0, 0.0)
+    landings = {}
+    for k in range(150):                                  # 3 s of planner cycles
+        g.plan(0.02 * k, _state(0.02 * k))
+        if g.current is not None:                          # None while standing (start delay)
+            landings[(g.current.t_start, g.current.side)] = (g.current.pose.copy(), g.current.T)
+    steps = [landings[k] for k in sorted(landings)]
+    a, T = g.cfg["command_accel_mps2"], g.cfg["step_duration_s"]
+    x = [p[0] for p, _ in steps]
+    assert x[0] == pytest.approx(r0[0]) and x[1] == pytest.approx(l0[0])    # weight shift, then beside it
+    adv = np.diff(x)                                       # per step: the advance v_k T_k of the frame
+    assert len(adv) >= 6
+    v = np.array([d / Tk for d, (_, Tk) in zip(adv, steps[:-1])])
+    assert np.all(np.diff(v[1:]) <= a * T + 1e-9)
+    assert v[-1] == pytest.approx(0.2, abs=1e-9)
