@@ -132,3 +132,24 @@ def test_forward_command_from_standing_is_ramped_per_step():
     v = np.array([d / Tk for d, (_, Tk) in zip(adv, steps[:-1])])
     assert np.all(np.diff(v[1:]) <= a * T + 1e-9)
     assert v[-1] == pytest.approx(0.2, abs=1e-9)
+
+
+def test_measured_footholds_place_the_support_where_fk_says():
+    """measured_footholds (off by default): in the double support of a new step the support
+    foot = the previous support's place + the soles' measured displacement (leg FK, rotated by
+    the IMU roll/pitch). Straight legs (FK: soles 2 HipOffsetY apart in the torso frame) and a
+    torso rolled by 0.1 rad: the left support lands 2 HipOffsetY cos(0.1) left of the right foot."""
+    from nao_gait_nodes.kinematics import LegKinematics
+    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan", "measured_footholds": True})
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    g.reset(_state(), l0, r0)
+    g.set_command(0.0, 0.0, 0.0)
+    z = np.zeros(26)
+    t_second = g.cfg["start_delay_s"] + g.cfg["first_step_duration_s"]
+    for k in range(int(round(t_second / 0.02)) + 1):
+        t = 0.02 * k
+        g.plan(t, RobotState(t, z, z, np.zeros(8), np.zeros(3), np.zeros(3), np.array([0.1, 0.0, 0.0])))
+    assert g.current.side == 1 and g.current.t_start == pytest.approx(t_second)
+    hip_y = LegKinematics().hip_y
+    assert g.current.pose == pytest.approx([r0[0], r0[1] + 2 * hip_y * np.cos(0.1)], abs=1e-12)
+    assert abs(g.current.pose[1] - l0[1]) > 1e-4        # not the planned place

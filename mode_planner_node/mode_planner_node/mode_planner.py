@@ -60,6 +60,9 @@ class ModePlanner:
         self._last: Optional[ModeResult] = None
         self.selected = self.modes[0]
         self._imu_applied = np.zeros(2)
+        self._fk = None
+        self._prev_support_pose, self._prev_support_side = None, None
+        self._measured_t, self._measured_side_of = None, None
         self._v_plan = np.zeros(2)      # the ramped command the steps are planned for (start from rest)
         self.events = []
         self.history = []
@@ -120,6 +123,7 @@ class ModePlanner:
                 side = -cur.side if alternates else cur.side
                 frame = cur.pose - np.array([0.0, cur.side * half]) + self._v_plan * cur.T
                 self.f_next, self.next_side = frame + np.array([0.0, side * half]), side
+            self._prev_support_pose, self._prev_support_side = cur.pose.copy(), cur.side
             if self.next_side == -cur.side:
                 self.swing_from = cur.pose.copy()
             else:                                             # hop: the lifted foot is carried along
@@ -150,6 +154,8 @@ class ModePlanner:
             return standing_plan(t, float(c["plan_horizon_s"]), float(c["sample_dt_s"]), com[:2],
                                  float(c["z0_m"]), self.l0, self.r0)
         self._advance(t)
+        if c["measured_footholds"]:
+            self._measure_foothold(t, state)
         cur = self.current
         z = float(com[2] - self.ground_z)
         if c["imu_feedback"]:
@@ -184,6 +190,32 @@ class ModePlanner:
         self.T_next, self.next_mode = win.steps[1].T, win.steps[1].mode
         self._last = win
         return self._to_plan(win)
+
+    def _measure_foothold(self, t: float, state: RobotState) -> None:
+        """The running step's support foot where it landed (kinematic odometry), not where it was
+        planned: while both feet are down (the double support of walking; the first cycle of a
+        run/hop step), support = previous support's place + the measured displacement between
+        the soles (leg FK of the measured joint angles, rotated by the IMU roll and pitch; yaw is
+        not planned, R_z = I). Off by default (``measured_footholds``)."""
+        cur = self.current
+        if cur is None or not (cur.t_start != self._measured_t or self._in_double(cur, t)):
+            return
+        if self._fk is None:
+            from nao_gait_nodes.kinematics import LegKinematics, rpy_matrix
+            self._fk, self._rpy = LegKinematics(), rpy_matrix
+        soles = self._fk.fk_joints(np.asarray(state.joint_pos, float))
+        R = self._rpy(float(state.torso_rpy[0]), float(state.torso_rpy[1]), 0.0)
+        sup, oth = ("left", "right") if cur.side > 0 else ("right", "left")
+        d = R @ (soles[sup][0] - soles[oth][0])
+        if self._prev_support_pose is None or cur.side == self._prev_support_side:
+            return                                         # hop (same foot) or first step: keep the plan
+        cur.pose = np.asarray(self._prev_support_pose, float) + d[:2]
+        self._measured_t, self._measured_side_of = cur.t_start, cur.side
+
+    def _in_double(self, cur: Step, t: float) -> bool:
+        lim = self.cfg["mode"][cur.mode]
+        ds = cur.ds_ratio if cur.ds_ratio is not None else float(lim["double_support_ratio"])
+        return float(lim["flight_s"]) == 0 and t - cur.t_start < ds * cur.T
 
     def _imu_dcm_increment(self, state: RobotState, z: float) -> np.ndarray:
         """The measured DCM error beyond the deadband, as a CoM velocity change [m/s] (each part once).

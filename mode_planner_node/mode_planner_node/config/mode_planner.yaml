@@ -19,6 +19,8 @@ first_step_double_support_ratio: 0.5   # double support (the paper starts from w
 start_delay_s: 0.3           # standing before the first step (footsteps.yaml)
 max_vx_mps: 0.25             # ASSUMPTION: command clamp (footsteps.yaml max_step_x 0.08 m / 0.3 s)
 max_vy_mps: 0.12
+measured_footholds: false   # true: the support foot is placed where it landed (leg FK of the measured joints +
+                             # IMU roll/pitch, during double support) instead of where it was planned
 command_accel_mps2: 0.3      # ASSUMPTION: per step the planned command approaches the user's by at most
                              # this * T (a start from rest; the first weight-shift step plans v = 0).
                              # MEASURED: without it 0.2 m/s from t = 0 fell at 1.4 s (first landing 0.12 m ahead)
