@@ -84,7 +84,11 @@ def step_duration_key(gait: str) -> tuple:
 def default_step_duration(gait: str) -> float:
     if gait in ("zmp_preview", "dmp"):     # dmp: its demonstrations step with the footstep planner's T
         return float(load_config("footsteps")["step_duration_s"])
-    return float(load_config(gait)["step_duration_s"])
+    try:
+        return float(load_config(gait)["step_duration_s"])
+    except ValueError:          # a gait of an upper package (entry point, e.g. mode_planner): its own config
+        from .gaits import make_gait
+        return float(make_gait(gait).cfg["step_duration_s"])
 
 
 def command_for(gait: str, scenario_name: str, cfg: dict, speed: Optional[float] = None) -> List[float]:
