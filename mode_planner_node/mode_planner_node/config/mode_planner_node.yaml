@@ -11,6 +11,5 @@
     command_at_s: 0.0           # sim time at which the scripted command is given
     publish_markers: true       # the plan on /gait/markers (MarkerArray) for RViz / Foxglove
     lockstep: true              # wait for the state manager's prediction for each planner start
-    # Lockstep: a planner start waits at most this many wall seconds for the state manager's
-    # prediction, then plans without it (counted as predictions_lost; nao_gait_nodes gait_node.yaml)
-    prediction_timeout_s: 5.0
+    prediction_timeout_s: 5.0   # lockstep: wait at most this many wall seconds for the state manager's prediction,
+                                # then plan without it (counted as predictions_lost; as nao_gait_nodes gait_node.yaml)
