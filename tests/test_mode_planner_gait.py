@@ -107,3 +107,49 @@ def test_parallel_workers_give_the_serial_result():
         assert rp[m].e_stability == rs[m].e_stability
         np.testing.assert_array_equal(rp[m].com, rs[m].com)
         assert [s.T for s in rp[m].steps] == [s.T for s in rs[m].steps]
+
+
+def test_forward_command_from_standing_is_ramped_per_step():
+    """A 0.2 m/s command from t = 0 (issue 9b): the first, weight-shift step plans no advance, and
+    every step's advance grows by at most command_accel_mps2 * T per step (v T of the ramped
+    command), up to the command's v T. Without the ramp the first landing was 0.12 m ahead and
+    the MuJoCo NAO fell at 1.42 s (the batch run of README "Forward walking from a standing start")."""
+    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan"})
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    g.reset(_state(), l0, r0)
+    g.set_command(0.2, 0.0, 0.0)
+    landings = {}
+    for k in range(150):                                  # 3 s of planner cycles
+        g.plan(0.02 * k, _state(0.02 * k))
+        if g.current is not None:                          # None while standing (start delay)
+            landings[(g.current.t_start, g.current.side)] = (g.current.pose.copy(), g.current.T)
+    steps = [landings[k] for k in sorted(landings)]
+    a, T = g.cfg["command_accel_mps2"], g.cfg["step_duration_s"]
+    x = [p[0] for p, _ in steps]
+    assert x[0] == pytest.approx(r0[0]) and x[1] == pytest.approx(l0[0])    # weight shift, then beside it
+    adv = np.diff(x)                                       # per step: the advance v_k T_k of the frame
+    assert len(adv) >= 6
+    v = np.array([d / Tk for d, (_, Tk) in zip(adv, steps[:-1])])
+    assert np.all(np.diff(v[1:]) <= a * T + 1e-9)
+    assert v[-1] == pytest.approx(0.2, abs=1e-9)
+
+
+def test_measured_footholds_place_the_support_where_fk_says():
+    """measured_footholds (off by default): in the double support of a new step the support
+    foot = the previous support's place + the soles' measured displacement (leg FK, rotated by
+    the IMU roll/pitch). Straight legs (FK: soles 2 HipOffsetY apart in the torso frame) and a
+    torso rolled by 0.1 rad: the left support lands 2 HipOffsetY cos(0.1) left of the right foot."""
+    from nao_gait_nodes.kinematics import LegKinematics
+    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan", "measured_footholds": True})
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    g.reset(_state(), l0, r0)
+    g.set_command(0.0, 0.0, 0.0)
+    z = np.zeros(26)
+    t_second = g.cfg["start_delay_s"] + g.cfg["first_step_duration_s"]
+    for k in range(int(round(t_second / 0.02)) + 1):
+        t = 0.02 * k
+        g.plan(t, RobotState(t, z, z, np.zeros(8), np.zeros(3), np.zeros(3), np.array([0.1, 0.0, 0.0])))
+    assert g.current.side == 1 and g.current.t_start == pytest.approx(t_second)
+    hip_y = LegKinematics().hip_y
+    assert g.current.pose == pytest.approx([r0[0], r0[1] + 2 * hip_y * np.cos(0.1)], abs=1e-12)
+    assert abs(g.current.pose[1] - l0[1]) > 1e-4        # not the planned place
