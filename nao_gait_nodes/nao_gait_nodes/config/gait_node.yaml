@@ -15,4 +15,4 @@
     # Lockstep: a planner start waits at most this many wall seconds for the state manager's
     # prediction, then plans without it (counted as predictions_lost; an assumption: half the
     # bridge's lockstep_timeout_s).
-    prediction_timeout_s: 5.0
+    prediction_timeout_s: 5.0   # lockstep: wall seconds a planner start waits for the prediction, then plans without it

@@ -20,6 +20,6 @@
     # toggled on a loaded machine while the planner was alive) ->
     # the state manager stops answering (event planner_lost) and the bridge's 0.5 ms tier brings the
     # robot to a safe stand; a new plan resumes the references.
-    plan_timeout_s: 5.0
-    plans_lost_max: 3
-    planner_lost_s: 0.15
+    plan_timeout_s: 5.0         # lockstep: wall seconds a planner-boundary tick waits for its plan, then the last good plan
+    plans_lost_max: 3           # lockstep: lost plans in a row after which the planner counts as dead (bridge exits 4)
+    planner_lost_s: 0.15        # realtime: sim seconds without a new plan before the robot is brought to a safe stand
