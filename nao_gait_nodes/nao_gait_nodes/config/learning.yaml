@@ -102,11 +102,25 @@ power:
   rollouts_per_iteration: 1     # thesis: one; more are an extension, evaluated concurrently by the executor
   importance_samples: 5         # M best rollouts kept (thesis: importance sampler of capacity M)
   sigma_decay: 0.95             # ASSUMPTION: exploration shrinks per iteration (Kober & Peters anneal it)
+  # ... counted only after a rollout that entered the sampler with at least this share of sum R~
+  # (ASSUMPTION: 1 %: a fall kept at weight e^-beta cannot move w, so its tiny |dw| says nothing)
+  converged_min_weight: 0.01
   converged_tol: 1.0e-4         # stop when |w_{k+1} - w_k| / |w_k| is below this (measured: 1e-3 is met by one sigma-2 update, after 7 rollouts)
-  # R~ = max(0, R + offset) in the update (PoWER needs R~ >= 0), see power.py. ASSUMPTION: 10000 =
-  # one fall's penalty, so a fallen rollout weighs ~0 and one beyond the joint ranges 0 (measured:
-  # with 20000 falls kept half the weight of walks and 12 iterations ended worse, R 332.9 -> 312.3)
-  reward_offset: 10000.0
+  # R~ >= 0 in the update (PoWER needs positive returns), see power.py:
+  # exp_normalised: R~_i = exp(beta (R_i - R_max) / (R_max - R_min)) over the importance sampler
+  # (Kober & Peters 2011's exponential transformation; normalised form and beta = h = 10 as PI²,
+  # Theodorou et al. 2010 / Stulp & Sigaud 2012). offset: R~ = max(0, R + reward_offset), issue 10's
+  # form (measured: weighed all walking rollouts alike; the primitive got worse, 332.9 -> 256.9)
+  return_transform: exp_normalised
+  beta: 10.0
+  reward_offset: 10000.0        # only for return_transform: offset (one fall's penalty)
+  # ASSUMPTION: the unexplored primitive's rollout (phi = 0, the "before" evaluation) enters the
+  # sampler first, so the update leaves the demonstration only for explorations that did better
+  sampler_start_rollout: true
+  # played before the explored primitive in every rollout, as in the thesis's scenario (its rewards
+  # count from the explored primitive's start). ASSUMPTION: with the DS6 motors the sideward
+  # primitive walks alone but falls after the straight one (measured), so it is learned in context
+  context_primitives: [straight]
   k_sideward: 1000.0            # R_sideward = k * d_sideward [1/m] (ASSUMPTION: thesis gives no k)
   k_x_offset: 1000.0            # R_x_offset = -k |x_f - x_0| beyond 0.01 m
   k_y_offset: 0.0               # sideward walking: y is the goal direction, its offset is the distance (see power.py)

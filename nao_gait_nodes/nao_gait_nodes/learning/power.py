@@ -14,15 +14,40 @@ Per iteration k (the thesis: "a single rollout with stochastic exploration on we
    R_x_offset = −k_x |x_f − x_0| beyond the 0.01 m dead band (likewise R_y_offset);
 3. importance sampler: keep the M best rollouts (φ_i relative to the weights they were drawn
    around, R_i);
-4. update: w_{k+1} = w_k + Σ_i φ_i R̃_i / Σ_i R̃_i over the sampler (Kober & Peters use
+4. update: w_{k+1} = w_k + Σ_i φ_i R̃_i / Σ_i R̃_i over the sampler, R̃ the transformed returns below
+   (:func:`power_update`, :func:`sampler_update`; Kober & Peters use
    φ_i = w'_i − w_k, the exploration measured from the current weights; that form is implemented);
 5. until |w_{k+1} − w_k| / |w_k| < converged_tol after an accepted rollout with the sampler full,
    or the iteration budget is spent.
 
-Negative returns: PoWER weighs explorations by their returns like probabilities, so it needs
-R̃ ≥ 0; the thesis's rewards are mostly negative. Here R̃ = max(0, R + reward_offset) with the
-offset (config, 10000 = one fall's penalty): a rollout that walked weighs ~10000 + its sideward
-reward, a fallen one ~0 and one beyond the joint ranges 0 (ASSUMPTION; the thesis does not say).
+Returns made positive (Kober & Peters): PoWER weighs explorations by their returns like an improper
+probability, so it needs R̃ > 0, and the thesis's rewards are mostly negative. Implemented
+(``return_transform: exp_normalised``, the default):
+
+    R̃_i = exp(β (R_i − R_max) / (R_max − R_min))        over the rollouts in the importance sampler,
+
+the exponential, range-normalised transformation Kober & Peters use to turn costs into positive
+returns ("Policy search for motor primitives in robotics", Machine Learning 84, 2011: returns are
+transformed with an exponential; the same normalised form with β = h = 10 is PI²'s, Theodorou et al.
+2010, and is the PoWER variant of Stulp & Sigaud 2012). R_max / R_min are recomputed each update over
+the M kept rollouts, so the best kept rollout weighs 1 and the worst e^−β whatever the units of R:
+a fall (−10000) no longer dwarfs the 1–50 point differences between walking rollouts. The issue-10
+form R̃ = max(0, R + reward_offset) is still selectable (``return_transform: offset``); measured, it
+weighed all walking rollouts ~equally and made the primitive worse (README).
+
+State-dependent exploration (Kober & Peters 2009, eq. 10): the full update weighs φ by
+W(t) = ψ(t)ψ(t)ᵀ / (ψ(t)ᵀΣψ(t)) and Q^π(t). Here φ is constant over a rollout and its return is
+terminal (Q(t) = R for every t), so Σ_t W(t) is the same for every rollout and cancels: the episodic
+form above is that update exactly. Σ is scaled per joint by 1/|y_g − y_0| (step 1), so one σ explores
+every joint's forcing term alike; σ decays by sigma_decay per iteration.
+
+Start rollout (ASSUMPTION, ``sampler_start_rollout``): the unexplored primitive's own rollout (φ = 0,
+the "before" evaluation) enters the sampler first, so the weighted mean starts at the demonstration
+and only leaves it for explorations that did better.
+
+Context (``context_primitives``): the explored primitive is played after these (default the straight
+primitive, as in the thesis's scenario, so the improved primitive is learned in the state it starts
+from there); its rewards are measured from its own start (CoM at that time) to the end / the fall.
 
 ``rollouts_per_iteration`` > 1 (an extension, default 1 = the thesis) draws that many explorations
 around w_k per iteration and evaluates them concurrently through
@@ -66,9 +91,48 @@ def rewards(fell: bool, joints_ok: bool, start_xy, end_xy, cfg: dict, sideward_a
     return r
 
 
-def usable_return(R: float, cfg: dict) -> float:
-    """R̃ = max(0, R + reward_offset): PoWER needs non-negative returns (module docstring)."""
-    return max(0.0, float(R) + float(cfg["reward_offset"]))
+def transformed_returns(R, cfg: dict) -> np.ndarray:
+    """R̃ ≥ 0 for the returns ``R`` of the rollouts in the sampler (module docstring):
+    ``exp_normalised``: R̃_i = exp(β (R_i − R_max)/(R_max − R_min)) (all 1 when R_max = R_min);
+    ``offset``: R̃_i = max(0, R_i + reward_offset) (issue 10's form)."""
+    R = np.asarray(R, float)
+    kind = cfg["return_transform"]
+    if kind == "offset":
+        return np.maximum(0.0, R + float(cfg["reward_offset"]))
+    if kind != "exp_normalised":
+        raise ValueError(f"power.return_transform: {kind!r} is not one of exp_normalised, offset")
+    if R.size == 0:
+        return R
+    span = float(R.max() - R.min())
+    if span <= 0.0:
+        return np.ones_like(R)
+    return np.exp(float(cfg["beta"]) * (R - R.max()) / span)
+
+
+def power_update(w: np.ndarray, phis, R, cfg: dict) -> np.ndarray:
+    """w_{k+1} = w_k + Σ_i φ_i R̃_i / Σ_i R̃_i (Kober & Peters 2009, episodic PoWER; see module
+    docstring) over the importance sampler's explorations ``phis`` (relative to ``w``) and returns ``R``."""
+    Rt = transformed_returns(R, cfg)
+    den = float(Rt.sum())
+    if den <= 0.0:
+        return np.asarray(w, float).copy()
+    return np.asarray(w, float) + np.tensordot(Rt, np.asarray(phis, float), axes=1) / den
+
+
+def sampler_update(w: np.ndarray, sampler: List[dict], new: List[dict], cfg: dict):
+    """One PoWER update with the importance sampler: the ``new`` rollouts ({"phi", "R"}, φ relative
+    to ``w``) join ``sampler``, the M = importance_samples best (by R) are kept, and w moves by
+    :func:`power_update`; the kept φ are re-measured from the new weights (φ_i = w'_i − w_{k+1}).
+    Returns (w_{k+1}, sampler, whether a new rollout entered the sampler with a weight
+    R̃_i / Σ R̃ ≥ converged_min_weight — one that could move w, so |Δw| small then means convergence)."""
+    kept = sorted(list(sampler) + list(new), key=lambda s: -s["R"])[:int(cfg["importance_samples"])]   # stable
+    Rt = transformed_returns([s["R"] for s in kept], cfg)
+    share = Rt / Rt.sum() if Rt.sum() > 0 else np.zeros_like(Rt)
+    entered = any(s is x and share[i] >= float(cfg["converged_min_weight"]) for i, s in enumerate(kept) for x in new)
+    w_new = power_update(w, [s["phi"] for s in kept], [s["R"] for s in kept], cfg)
+    shift = w_new - np.asarray(w, float)
+    kept = [{"phi": s["phi"] - shift, "R": s["R"]} for s in kept]
+    return w_new, kept, entered
 
 
 def rollout(task: dict) -> dict:
@@ -80,6 +144,8 @@ def rollout(task: dict) -> dict:
     from .mapping import joint_limits
     cfg = task["cfg"]
     name = task["primitive"]
+    context = list(task.get("context", []))
+    taus = dict(task.get("taus", {}))
     base = _learned(name)
     w = np.asarray(task["weights"], float)
     y = D.regenerate(base, tau=float(task.get("tau", 1.0)), weights=w)
@@ -93,13 +159,16 @@ def rollout(task: dict) -> dict:
     os.close(fd)
     try:
         np.savez(path, **{f"weights_{name}": w})
-        gcfg = {"primitives": [name], "weights_file": path, "tau": {name: float(task.get("tau", 1.0))}}
+        tau = dict(taus, **{name: float(task.get("tau", 1.0))})
+        gcfg = {"primitives": context + [name], "weights_file": path, "tau": tau}
         dur = task["duration_s"]
         log = run_scenario({"duration_s": dur}, {"gait": "dmp", "gait_config": gcfg})
     finally:
         os.unlink(path)
     fell = log.fallen is not None
-    r = rewards(fell, True, log.com[0, :2], log.com[-1, :2], cfg)
+    # the explored primitive's rewards from its own start (after the context primitives)
+    i0 = min(int(np.searchsorted(log.t, float(task.get("start_s", 0.0)))), len(log.t) - 1) if context else 0
+    r = rewards(fell, True, log.com[i0, :2], log.com[-1, :2], cfg)
     return dict(r, fell=log.fallen, simulated=True, end=log.com[-1, :2].tolist())
 
 
@@ -115,12 +184,16 @@ class Power:
         g = learning_config()["gait"]
         tau = g["tau"]
         self.tau = float(tau.get(self.name, 1.0)) if isinstance(tau, dict) else float(tau)
-        self.duration_s = float(c["duration_s"] or (float(g["start_delay_s"]) + self.tau * self.base.duration_s + 1.0))
+        self.context = list(c["context_primitives"] or [])
+        self.taus = {n: (float(tau.get(n, 1.0)) if isinstance(tau, dict) else float(tau)) for n in self.context}
+        # the explored primitive starts after the start delay and the context primitives
+        self.start_s = float(g["start_delay_s"]) + sum(self.taus[n] * _learned(n).duration_s for n in self.context)
+        self.duration_s = float(c["duration_s"] or (self.start_s + self.tau * self.base.duration_s + 1.0))
         self.sigma_w = float(c["sigma"]) / np.maximum(np.abs(self.base.scale()), 1e-6)   # per joint
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.w = self.base.weights.copy()
         self.k = 0
-        self.sampler: List[dict] = []          # {"phi", "R", "Rt"}
+        self.sampler: List[dict] = []          # {"phi", "R"} (R̃ is recomputed over the sampler at each update)
         self.history: List[dict] = []
         self.converged = False
 
@@ -132,7 +205,7 @@ class Power:
         tmp = self.checkpoint.with_suffix(".tmp.npz")
         np.savez(tmp, w=self.w, k=self.k, converged=self.converged,
                  phis=np.array([s["phi"] for s in self.sampler]) if self.sampler else np.zeros((0,) + self.w.shape),
-                 R=np.array([s["R"] for s in self.sampler]), Rt=np.array([s["Rt"] for s in self.sampler]),
+                 R=np.array([s["R"] for s in self.sampler]),
                  history=json.dumps(self.history), primitive=self.name)
         os.replace(tmp, self.checkpoint)
 
@@ -143,13 +216,18 @@ class Power:
         if str(d["primitive"]) != self.name or d["w"].shape != self.w.shape:
             raise ValueError(f"{self.checkpoint}: checkpoint of another primitive / basis; start afresh (--fresh)")
         self.w, self.k, self.converged = d["w"].copy(), int(d["k"]), bool(d["converged"])
-        self.sampler = [{"phi": p, "R": float(r), "Rt": float(rt)} for p, r, rt in zip(d["phis"], d["R"], d["Rt"])]
+        self.sampler = [{"phi": p, "R": float(r)} for p, r in zip(d["phis"], d["R"])]
         self.history = json.loads(str(d["history"]))
         return True
 
     def task(self, weights) -> dict:
         return {"primitive": self.name, "weights": np.asarray(weights), "cfg": self.cfg, "tau": self.tau,
-                "duration_s": self.duration_s}
+                "duration_s": self.duration_s, "context": self.context, "taus": self.taus, "start_s": self.start_s}
+
+    def add_start_rollout(self, result: dict) -> None:
+        """The unexplored primitive's rollout (φ = 0 at w_0) enters the sampler (module docstring)."""
+        if self.k == 0 and not self.sampler and bool(self.cfg["sampler_start_rollout"]):
+            self.sampler.append({"phi": np.zeros_like(self.w), "R": float(result["R"])})
 
     # ---------------------------------------------------------------- loop
     def explore(self, k: int, j: int) -> np.ndarray:
@@ -165,27 +243,17 @@ class Power:
         n = int(c["rollouts_per_iteration"])
         phis = [self.explore(self.k, j) for j in range(n)]
         results = executor.map(rollout, [self.task(self.w + p) for p in phis])
-        new = [{"phi": p, "R": r["R"], "Rt": usable_return(r["R"], c)} for p, r in zip(phis, results)]
-        self.sampler.extend(new)
-        self.sampler.sort(key=lambda s: -s["Rt"])
-        self.sampler = self.sampler[:int(c["importance_samples"])]
-        entered = any(any(s is x for s in self.sampler) and x["Rt"] > 0 for x in new)
-        den = sum(s["Rt"] for s in self.sampler)
+        new = [{"phi": p, "R": float(r["R"])} for p, r in zip(phis, results)]
         w_old = self.w.copy()
-        if den > 0:
-            self.w = self.w + sum(s["phi"] * s["Rt"] for s in self.sampler) / den
-            # the kept explorations are now measured from the new weights (φ_i = w'_i − w_{k+1})
-            shift = self.w - w_old
-            for s in self.sampler:
-                s["phi"] = s["phi"] - shift
+        self.w, self.sampler, entered = sampler_update(w_old, self.sampler, new, c)
         change = float(np.linalg.norm(self.w - w_old) / max(np.linalg.norm(w_old), 1e-12))
         rec = {"iteration": self.k + 1, "rollouts": [dict((k, v) for k, v in r.items()) for r in results],
                "R": max(r["R"] for r in results), "best_in_sampler": self.sampler[0]["R"] if self.sampler else None,
                "change": change}
         self.history.append(rec)
         self.k += 1
-        # w_{k+1} ≈ w_k counts only once the sampler is full and after a rollout that entered it
-        # (a rejected one leaves w as it is; a half-empty sampler moves w by little for any φ)
+        # w_{k+1} ≈ w_k counts only once the sampler is full and after a rollout that entered it with
+        # a weight (a rejected or ~0-weight one leaves w as it is; a half-empty sampler moves w by little)
         rec["entered_sampler"] = entered
         full = len(self.sampler) >= int(c["importance_samples"])
         self.converged = entered and full and change < float(c["converged_tol"])
@@ -260,6 +328,7 @@ def main(argv=None) -> int:
           f"executor {a.executor}" + (f", resumed at iteration {p.k}" if resumed else ""), flush=True)
     with make_executor(a.executor) as ex:
         before = p.evaluate(ex, p.base.weights)
+        p.add_start_rollout(before)
         print(f"learn: before: R = {before['R']:.1f} ({json.dumps({k: round(v, 1) for k, v in before.items() if k.startswith('R_')})})", flush=True)
         t0 = time.perf_counter()
         while p.k < a.iterations and not p.converged:
@@ -271,10 +340,19 @@ def main(argv=None) -> int:
     print(f"learn: after {p.k} iterations ({sum(len(h['rollouts']) for h in p.history)} rollouts"
           f"{', converged' if p.converged else ''}): R = {after['R']:.1f} "
           f"({json.dumps({k: round(v, 1) for k, v in after.items() if k.startswith('R_')})})", flush=True)
+    n, found = 0, None
+    for h in p.history:                          # the rollout that found the best kept return
+        for r in h["rollouts"]:
+            n += 1
+            if p.sampler and r["R"] == p.sampler[0]["R"] and found is None:
+                found = n
+    if found:
+        print(f"learn: best explored rollout R = {p.sampler[0]['R']:.1f} found at rollout {found}", flush=True)
     np.savez(out / "power_weights.npz", **{f"weights_{p.name}": p.w})
     learning_curve(p.history, out / "learning_curve.png", before["R"], after["R"])
     (out / "power.json").write_text(json.dumps({"primitive": p.name, "before": before, "after": after,
                                                 "iterations": p.k, "converged": p.converged,
+                                                "best_rollout": found,
                                                 "history": p.history}, indent=1, default=float))
     print(f"learn: wrote {out}/power_weights.npz, learning_curve.png, power.json", flush=True)
     return 0
