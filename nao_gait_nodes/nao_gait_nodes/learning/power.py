@@ -271,7 +271,7 @@ def learning_curve(history: List[dict], path: Path, before: Optional[float] = No
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     n = 0
     xs, ys, best = [], [], []
     for h in history:
@@ -280,16 +280,23 @@ def learning_curve(history: List[dict], path: Path, before: Optional[float] = No
             xs.append(n)
             ys.append(r["R"])
         best.append((n, h["best_in_sampler"]))
-    ax.plot(xs, ys, "o", ms=3, label="rollout R (explored)")
-    ax.plot([b[0] for b in best], [b[1] for b in best], "-", label="best in importance sampler")
-    if before is not None:
-        ax.axhline(before, color="gray", ls="--", label=f"before: R = {before:.0f}")
-    if after is not None:
-        ax.axhline(after, color="green", ls=":", label=f"after: R = {after:.0f}")
-    ax.set_xlabel("rollouts")
-    ax.set_ylabel("reward R")
-    ax.set_title("PoWER on the sideward primitive")
-    ax.legend(fontsize=7)
+    walked = [y for y in ys + [b[1] for b in best] + [v for v in (before, after) if v is not None] if y > -5000.0]
+    for ax, zoom in zip(axes, (False, True)):
+        ax.plot(xs, ys, "o", ms=3, label="rollout R (explored)")
+        ax.plot([b[0] for b in best], [b[1] for b in best], "-", label="best in importance sampler")
+        if before is not None:
+            ax.axhline(before, color="gray", ls="--", label=f"before: R = {before:.0f}")
+        if after is not None:
+            ax.axhline(after, color="green", ls=":", label=f"after: R = {after:.0f}")
+        ax.set_xlabel("rollouts")
+        ax.set_ylabel("reward R")
+        if zoom and walked:
+            lo, hi = min(walked), max(walked)
+            ax.set_ylim(lo - 0.1 * (hi - lo + 1.0), hi + 0.1 * (hi - lo + 1.0))
+            ax.set_title("zoom: rollouts without a fall (R > -5000)", fontsize=9)
+        else:
+            ax.set_title("PoWER on the sideward primitive (falls: R ~ -10000)", fontsize=9)
+            ax.legend(fontsize=7)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -301,8 +308,9 @@ def learning_curve(history: List[dict], path: Path, before: Optional[float] = No
 def main(argv=None) -> int:
     """``ros2 run nao_gait_nodes learn``: PoWER on a learned primitive in batch mode.
 
-    Writes OUT/power_checkpoint.npz (resumed unless --fresh), OUT/power_weights.npz (the improved
-    weights: pass it to the dmp gait as gait_config weights_file), OUT/learning_curve.png and
+    Writes OUT/power_checkpoint.npz (resumed unless --fresh), OUT/power_weights.npz (the PoWER
+    mean w_k: pass it to the dmp gait as gait_config weights_file), OUT/power_best_weights.npz (the
+    best explored rollout's weights, same use), OUT/learning_curve.png and
     OUT/power.json (rewards before/after, per-iteration history)."""
     import argparse
     from ..executor import make_executor
@@ -349,12 +357,14 @@ def main(argv=None) -> int:
     if found:
         print(f"learn: best explored rollout R = {p.sampler[0]['R']:.1f} found at rollout {found}", flush=True)
     np.savez(out / "power_weights.npz", **{f"weights_{p.name}": p.w})
+    if p.sampler:                                # the best explored weights, w'_best = w_k + φ_best
+        np.savez(out / "power_best_weights.npz", **{f"weights_{p.name}": p.w + p.sampler[0]["phi"]})
     learning_curve(p.history, out / "learning_curve.png", before["R"], after["R"])
     (out / "power.json").write_text(json.dumps({"primitive": p.name, "before": before, "after": after,
                                                 "iterations": p.k, "converged": p.converged,
                                                 "best_rollout": found,
                                                 "history": p.history}, indent=1, default=float))
-    print(f"learn: wrote {out}/power_weights.npz, learning_curve.png, power.json", flush=True)
+    print(f"learn: wrote {out}/power_weights.npz, power_best_weights.npz, learning_curve.png, power.json", flush=True)
     return 0
 
 
