@@ -136,6 +136,7 @@ class Stabilizer:
         self._kx_t = tuple(float(v) for v in self._kx)
         self._kv_t = tuple(float(v) for v in self._kv)
         self.ref: Optional[Reference] = None
+        self._safe = None
         self._r = None
         self.status = {}
         self._q = np.zeros(26)
@@ -160,8 +161,17 @@ class Stabilizer:
 
     def set_reference(self, reference: Reference) -> None:
         self.ref = reference
+        self._safe = None             # a reference from the tiers ends a safe stand
         self._r = _ScalarReference(reference, self)
         self._n = 0                   # new reference: recompute the IK at the next step
+
+    def safe_stand(self, t_s: float) -> None:
+        """The tiers above stopped answering: track :class:`SafeStand` from the last reference
+        (finish the step, then double support) until :meth:`set_reference` is called again."""
+        if self.ref is not None:
+            from .safe_stand import SafeStand
+            self._safe = SafeStand(self.ref, t_s, float(self.cfg["safe_stand_land_s"]),
+                                   float(self.cfg["safe_stand_shift_s"]))
 
     # ------------------------------------------------------------------ pieces (testable)
     def inclination_error(self, torso_quat, gyro, desired_pitch: float = 0.0):
@@ -272,6 +282,9 @@ class Stabilizer:
 
     # ------------------------------------------------------------------ the 0.5 ms step
     def update(self, frame: SensorFrame) -> JointCommand:
+        if self._safe is not None:    # safe stand: a new reference of its own every step
+            self.ref = self._safe.reference(frame.t_s)
+            self._r = _ScalarReference(self.ref, self)
         ref = self.ref
         if ref is None:
             return JointCommand(self._hold.copy())

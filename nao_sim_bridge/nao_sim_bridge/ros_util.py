@@ -174,6 +174,54 @@ def declare_parameters_from(node, defaults: dict, rules: Optional[Dict[str, Para
     return out
 
 
+#: Longest wait of one executor spin in a node's main loop [s]: a Python signal handler runs only
+#: between bytecodes, so the main thread must come back from rcl_wait this often.
+SPIN_POLL_S = 0.1
+#: Bound of the DDS teardown after a stop [s] (Fast DDS has been seen to hang >10 s on a loaded
+#: machine); past it the process exits with the status it already has.
+TEARDOWN_BOUND_S = 3.0
+
+
+_STOP = {"signal": None}
+
+
+def stop_requested() -> bool:
+    """True once SIGINT or SIGTERM arrived (see :func:`running`)."""
+    return _STOP["signal"] is not None
+
+
+def running() -> bool:
+    """What a node's own loops check instead of ``rclpy.ok()``: the context is up and no stop
+    signal arrived."""
+    import rclpy
+    return _STOP["signal"] is None and rclpy.ok()
+
+
+def _stop_on_signals():
+    """SIGINT and SIGTERM set a flag that the spin loops check (:func:`running`).
+
+    Why not rclpy's own handlers: they shut the context down from a separate thread while the
+    executor may be inside rcl_wait, which was seen to hang nodes for longer than
+    start_graph.sh's grace period (issue 12 fault 11: the state manager did not stop on SIGINT
+    within 10 s in 2 of 4 run.sh runs; the test fixtures had the same hang, commit 754ca2b).
+    Why not raise KeyboardInterrupt from the handler: raised inside rclpy's pybind11 calls (taking
+    a message) it turns into a RuntimeError and the node exits 1 (seen in
+    tests/test_graph_faults.py)."""
+    import signal
+
+    def on_signal(signum, frame):
+        _STOP["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+
+def spin_until_stopped(executor) -> None:
+    """``executor.spin()`` that comes back every ``SPIN_POLL_S`` to see whether a stop was asked."""
+    while running():
+        executor.spin_once(timeout_sec=SPIN_POLL_S)
+
+
 def make_executor(kind: str = "single"):
     """An rclpy executor: ``single`` (SingleThreadedExecutor) or ``events`` (rclpy's
     EventsExecutor: callbacks dispatched from middleware events, so ``spin_once`` does not
@@ -192,36 +240,55 @@ def run_node(make_node, args=None, body=None, label: str | None = None, executor
     """rclpy init, the node, an executor, clean shutdown: the ``main()`` of every node.
 
     ``make_node()`` raising ValueError (a bad parameter) exits 2 with a one-line reason;
-    ``body(node)`` (default: spin) returns the exit status; Ctrl-C exits 0.
+    ``body(node)`` (default: spin) returns the exit status; SIGINT or SIGTERM exits 0, within
+    ``SPIN_POLL_S`` plus a teardown bounded by ``TEARDOWN_BOUND_S``.
     ``executor``: see :func:`make_executor`.
     """
+    import os
     import sys
+    import threading
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    rclpy.init(args=sys.argv if args is None else args)
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    _stop_on_signals()
     node = None
+    rc = 1
     try:
         try:
             node = make_node()
         except ValueError as e:
             print(f"{label or make_node.__name__}: bad configuration: {e}", file=sys.stderr)
-            return 2
+            rc = 2
+            return rc
         ex = make_executor(executor)
         ex.add_node(node)
         try:
             if body is None:
-                ex.spin()
-                return 0
-            return body(node)
+                spin_until_stopped(ex)
+                rc = 0
+                return rc
+            rc = body(node)
+            if stop_requested():
+                rc = 0             # stopped by a signal: a clean stop, whatever the loop returned
+            return rc
         except Exception:
-            if not rclpy.ok():
-                # Ctrl-C shut the context down between a check and a publish: a clean stop
-                return 0
+            if not rclpy.ok() or stop_requested():
+                # the context was shut down between a check and a publish: a clean stop
+                rc = 0
+                return rc
             raise
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        rc = 0
+        return rc
     finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        watchdog = threading.Timer(TEARDOWN_BOUND_S, lambda: (sys.stderr.flush(), os._exit(rc)))
+        watchdog.daemon = True
+        watchdog.start()
+        try:
+            if node is not None:
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
+        except KeyboardInterrupt:
+            pass

@@ -12,3 +12,7 @@
     command_at_s: 0.0           # sim time at which the scripted command is given
     publish_markers: true       # the plan on /gait/markers (MarkerArray: footsteps, ZMP, CoM, DCM) for RViz / Foxglove
     lockstep: true              # wait for the state manager's prediction for each planner start
+    # Lockstep: a planner start waits at most this many wall seconds for the state manager's
+    # prediction, then plans without it (counted as predictions_lost; an assumption: half the
+    # bridge's lockstep_timeout_s).
+    prediction_timeout_s: 5.0
