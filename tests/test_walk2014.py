@@ -1,4 +1,5 @@
-"""Walk2014 core (Hengst 2014): pressure filter, FSR logic control, sway, plans."""
+"""Walk2014 core (Hengst 2014): pressure filter, FSR logic control (cell-weighted CoP, weight-has-shifted
+gate, 5 ms stream), no imposed sway, step-period rules, plans."""
 import math
 
 import numpy as np
@@ -6,7 +7,10 @@ import pytest
 
 from nao_gait_nodes.gait_api import RobotState
 from nao_gait_nodes.lipm3d import com_swing_offset, load_config, pendulum_constant
-from nao_gait_nodes.walk2014 import FirstOrderFilter, FsrSwitchLogic, Walk2014Gait, sway_amplitude
+from nao_gait_nodes.walk2014 import (FirstOrderFilter, FsrSwitchLogic, Walk2014Gait, fsr_cell_lateral_m,
+                                     sway_amplitude)
+from nao_sim_bridge.contract import FSR_CELLS
+from nao_sim_bridge.model.build_model import load_params
 
 CFG = load_config("walk2014")
 L0 = np.array([0.0, 0.05, 0.0, 0.0])
@@ -63,7 +67,7 @@ def test_filter_bad_input():
 
 def _run_logic(fractions, swing_side, T=0.25, dt=0.02):
     logic = FsrSwitchLogic(CFG)
-    logic.reset(np.array([0.5 * W, 0.5 * W]))
+    logic.reset(_fsr(0.5))
     for k, frac in enumerate(fractions):
         t = (k + 1) * dt
         if logic.update(t, T, _fsr(frac), swing_side, dt):
@@ -85,7 +89,7 @@ def test_fsr_logic_switches_when_weight_moves_to_swing_foot():
 
 def test_fsr_logic_waits_for_minimum_phase_fraction():
     T, dt = 0.25, 0.02
-    # the weight moves over early (0.06 s): no switch before 0.75 T
+    # the weight moves over early (0.06 s): no switch before T/2
     fr = [0.1 if (k + 1) * dt < 0.06 else 0.9 for k in range(15)]
     t = _run_logic(fr, +1, T, dt)
     assert t is not None and t > CFG["switch_min_fraction"] * T
@@ -95,7 +99,8 @@ def test_fsr_logic_ignores_noise_below_threshold_and_times_out():
     T, dt = 0.25, 0.02
     rng = np.random.default_rng(3)
     # the weight stays near the middle: CoP noise smaller than the dead-band
-    half_band = CFG["cop_deadband_m"] / (0.5 * CFG["foot_spacing_m"])
+    y = fsr_cell_lateral_m(CFG["foot_spacing_m"])
+    half_band = CFG["cop_deadband_m"] / (y[:4].mean() - y[4:].mean())   # ZMPL = (2 frac - 1) (ȳ_L - ȳ_R) / 2
     fr = list(0.5 + 0.5 * half_band * rng.uniform(-0.9, 0.9, 40))
     t = _run_logic(fr, +1, T, dt)
     assert t is not None and t > CFG["switch_timeout_fraction"] * T    # only the timeout switches
@@ -112,6 +117,101 @@ def test_fsr_logic_rejects_bad_input():
         logic.update(0.1, 0.25, np.zeros(8), 0)
 
 
+def test_cell_lateral_positions_come_from_the_model():
+    p = load_params()
+    y = fsr_cell_lateral_m(0.1)
+    for i, c in enumerate(FSR_CELLS):
+        assert y[i] == pytest.approx(p["fsr"][c][1] + (0.05 if i < 4 else -0.05), abs=1e-12)
+
+
+def test_cop_is_weighted_by_the_cells_lateral_positions():
+    logic = FsrSwitchLogic(CFG)
+    y = fsr_cell_lateral_m(CFG["foot_spacing_m"])
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        f = rng.uniform(0, 20, 8)
+        assert logic.cop_lateral(f) == pytest.approx(float(f @ y / f.sum()), abs=1e-12)
+    # the left foot's outer cells (y = +29.9 mm) against its inner ones (-23.1 / -19.1 mm): the
+    # same foot total, different CoP — a per-foot total could not tell them apart
+    outer = np.r_[10, 0, 10, 0, np.zeros(4)]
+    inner = np.r_[0, 10, 0, 10, np.zeros(4)]
+    assert logic.cop_lateral(outer) == pytest.approx(0.05 + 0.0299, abs=1e-9)
+    assert logic.cop_lateral(inner) == pytest.approx(0.05 - (0.0231 + 0.0191) / 2, abs=1e-9)
+    assert logic.cop_lateral(np.zeros(8)) == 0.0                  # below min_total_force_n: in the air
+
+
+def test_weight_has_shifted_gate_needs_a_crossing():
+    T, dt = 0.25, 0.005
+    # the weight is on the swing side from the start of the step and never was on the support:
+    # no crossing, so only the timeout switches
+    logic = FsrSwitchLogic(CFG)
+    logic.reset(_fsr(0.9))
+    ts = [k * dt for k in range(1, 200) if logic.update(k * dt, T, _fsr(0.9), +1, dt)]
+    assert ts and ts[0] > CFG["switch_timeout_fraction"] * T and not logic.weight_has_shifted
+    # on the support first, then over to the swing foot at 0.2 s: the gate latches, switch at once
+    fr = [0.1 if (k + 1) * dt < 0.2 else 0.9 for k in range(200)]
+    t = _run_logic(fr, +1, T, dt)
+    # filter lag of G(s): the filtered share passes 0.5 + dead-band after -ln(1 - 0.5575)/ω_c = 33 ms
+    assert 0.2 + 0.025 < t < 0.2 + 0.04
+    # crossing before T/2 latches the gate; the switch waits for T/2
+    logic = FsrSwitchLogic(CFG)
+    logic.reset(_fsr(0.1))
+    for k in range(1, 200):
+        frac = 0.1 if k * dt < 0.05 else 0.9
+        if logic.update(k * dt, T, _fsr(frac), +1, dt):
+            break
+    assert logic.weight_has_shifted
+    assert k * dt == pytest.approx(CFG["switch_min_fraction"] * T + dt, abs=dt + 1e-9)
+
+
+def test_switch_is_decided_on_the_5ms_stream():
+    """With the 5 ms history the support changes at the 5 ms sample where the filtered CoP has
+    crossed (between two plans); without it the gait can switch only at plan times."""
+    def run(with_history):
+        g = Walk2014Gait()
+        g.reset(_state(0.0, _fsr(0.5)), L0, R0)
+        g.set_command(0.1, 0.0, 0.0)
+        g.plan(0.0, _state(0.0, _fsr(0.5)))
+        t0 = g.phase.t0
+        side = g.phase.side
+        t_cross = t0 + 0.8 * g.phase.T + 0.0075          # weight crosses between 5 ms samples
+        frac = lambda t: (0.9 if t < t_cross else 0.1) if side > 0 else (0.1 if t < t_cross else 0.9)
+        for i in range(1, 40):
+            t = i * 0.02
+            hist = np.array([np.r_[tk, _fsr(frac(tk))] for tk in t - np.array([0.015, 0.01, 0.005, 0.0])])
+            st = _state(t, hist[-1, 1:])
+            st.fsr_history = hist if with_history else None
+            g.plan(t, st)
+            if g.switch_times:
+                return g.switch_times[0], t_cross
+        return None, t_cross
+    t5, t_cross = run(True)
+    t20, _ = run(False)
+    assert t5 is not None and t20 is not None
+    assert t_cross + 0.025 < t5 < t_cross + 0.04                  # G(s) lag, as above
+    assert abs(t5 / 0.005 - round(t5 / 0.005)) < 1e-6           # on the 5 ms grid
+    assert abs(t20 / 0.02 - round(t20 / 0.02)) < 1e-6            # plan rate: on the 20 ms grid
+    assert abs(t5 / 0.02 - round(t5 / 0.02)) > 1e-3              # between two plans
+    with pytest.raises(ValueError):                              # history after the plan time
+        g = Walk2014Gait()
+        g.reset(_state(), L0, R0)
+        st = _state(0.0, _fsr(0.5))
+        st.fsr_history = np.array([np.r_[0.01, _fsr(0.5)]])
+        g.plan(0.0, st)
+
+
+def test_step_period_rules():
+    g = Walk2014Gait()
+    assert g.period(0.0) == pytest.approx(CFG["step_duration_s"])
+    vmax = CFG["max_speed_y_mps"]
+    assert g.period(vmax) == pytest.approx(CFG["step_duration_s"] + CFG["period_left_gain_s"])
+    g2 = Walk2014Gait({"max_step_period_s": 0.3, "min_step_period_s": 0.25})
+    assert g2.period(vmax) == pytest.approx(0.3)                 # clipped to the maximum
+    assert g2.period(0.0) == pytest.approx(0.25)                 # and to the minimum
+    with pytest.raises(ValueError):
+        Walk2014Gait({"min_step_period_s": 0.6, "max_step_period_s": 0.5})
+
+
 def test_sway_amplitude_follows_pendulum():
     k = pendulum_constant(CFG["g_mps2"], CFG["com_height_m"])
     Ts = np.linspace(0.1, 0.6, 11)
@@ -122,7 +222,6 @@ def test_sway_amplitude_follows_pendulum():
     assert sway_amplitude(50.0) == pytest.approx(CFG["sway_origin_distance_m"] / 2, rel=1e-6)
     small = 0.01
     assert sway_amplitude(small) == pytest.approx(CFG["sway_origin_distance_m"] * (k * small) ** 2 / 16, rel=1e-3)
-    assert sway_amplitude(0.2, {"sway_scale": 2.0}) == pytest.approx(2 * sway_amplitude(0.2))
 
 
 def _walk(cmd, seconds, weight_follows_plan=True, dt=0.02, cfg=None):
@@ -137,7 +236,7 @@ def _walk(cmd, seconds, weight_follows_plan=True, dt=0.02, cfg=None):
         p = g.plan(t, _state(t, _fsr(frac)))
         plans.append(p)
         if weight_follows_plan and g.phase is not None:
-            # the body sways over the support; the weight crosses at the end of the step
+            # the weight is on the support; it crosses at the end of the step
             phi = (t + dt - g.phase.t0) / g.phase.T
             on_support = 0.9 if phi < 0.95 else 0.1
             frac = on_support if g.phase.side > 0 else 1 - on_support
@@ -165,20 +264,18 @@ def test_walk_without_fsr_times_out():
     assert np.all(d >= CFG["switch_timeout_fraction"] * CFG["step_duration_s"] - 1e-9)
 
 
-def test_plan_is_continuous_and_sways_over_support():
+def test_plan_is_continuous_and_imposes_no_sway():
     g, plans = _walk((0.2, 0.0, 0.0), 3.0)
     p = plans[-1]
     assert np.abs(np.diff(p.com[:, :2], axis=0)).max() < 0.01
     assert np.abs(np.diff(p.l_sole[:, :2], axis=0)).max() < 0.02
-    # in each support phase the body leans towards the support foot
-    for s in (1, -1):
-        m = p.support == s
-        mid = 0.5 * (p.l_sole[m, 1] + p.r_sole[m, 1])
-        assert np.mean(s * (p.com[m, 1] - mid)) > 0
-    # sway amplitude ~ A(T) (half peak-to-peak about the moving mean)
+    # walking straight ahead, the planned body stays on the midline between the feet' lines: the
+    # lateral sway must come from lifting the feet, not from the plan
     com_y = np.array([q.com[0, 1] for q in plans[60:]])
-    half_pp = 0.5 * (com_y.max() - com_y.min())
-    assert half_pp == pytest.approx(float(sway_amplitude(CFG["step_duration_s"])), rel=0.25)
+    assert np.abs(com_y).max() < 1e-9
+    assert np.abs(p.com[:, 1]).max() < 1e-9
+    # the pendulum figure is far from zero: the test would see an imposed sway of that size
+    assert float(sway_amplitude(CFG["step_duration_s"])) > 0.002
 
 
 def test_gyro_feedback_offsets_support_ankle():

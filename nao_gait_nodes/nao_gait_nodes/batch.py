@@ -19,7 +19,7 @@ import numpy as np
 
 from nao_gait_nodes.footsteps import load_config
 from nao_gait_nodes.stabilizer import Stabilizer, quat_to_rp
-from nao_gait_nodes.tiers import PlannerTier, StateManagerTier, robot_state, stabilizer_state
+from nao_gait_nodes.tiers import PlannerTier, StateManagerTier, fsr_history, robot_state, stabilizer_state
 
 
 @dataclass
@@ -132,14 +132,18 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     changes = [(int(round(r[0] / dt)), r[1:]) for r in (sc.get("command_changes") or [])]
     fallen = None
     pred = None
+    fsr_5ms = {}
     wall0 = time.perf_counter()
     ref = None
     for k in range(n_total):
         plan = None
         while changes and k >= changes[0][0]:          # a live command, as /cmd_vel gives it
             planner.set_command(*changes.pop(0)[1])
+        if k % n_sm == 0:                              # the 5 ms FSR stream (/sensors/fsr/cells_5ms)
+            fsr_5ms[k] = np.array(sim.sensor_frame().fsr, dtype=float)
+            fsr_5ms.pop(k - n_pl, None)
         if smt.is_planner_step(k):
-            plan = planner.plan(k * dt, robot_state(sim.sensor_frame()), pred)
+            plan = planner.plan(k * dt, robot_state(sim.sensor_frame(), fsr_history=fsr_history(fsr_5ms, k, n_sm, n_pl, dt)), pred)
         if k % n_sm == 0:
             ref, p = smt.tick(k, plan, stabilizer_state(stab))
             stab.set_reference(ref)

@@ -38,6 +38,11 @@ class RobotState:
     #: planner start, {"t_s", "com" (3,), "com_vel" (3,), "virt_acc" (2,) [m/s^2] = mean
     #: τ_virt/(m z) of the stabilizer since the last plan, "virt_dt_s"}. None when not available.
     predicted: Optional[dict] = None
+    #: Optional: the FSR cells at the state manager's 5 ms rate since the previous plan, up to and
+    #: including ``t_s``: (m, 1 + 8) rows [t_s, 8 cells in FSR_CELLS order] (oldest first). A
+    #: measurement-based gait (Walk2014) decides its support switch on this stream; the 20 ms
+    #: ``fsr`` above is its last row. None when only the plan-rate sample is available.
+    fsr_history: Optional[np.ndarray] = None
 
 
 @dataclass

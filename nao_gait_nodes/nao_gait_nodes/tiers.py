@@ -25,7 +25,19 @@ from .stabilizer import quat_to_rp
 from .state_manager import StateManager
 
 
-def robot_state(frame, rpy=None) -> RobotState:
+def fsr_history_times(k: int, n_sm: int, n_pl: int):
+    """Physics steps of the 5 ms FSR samples a plan at step ``k`` receives: the state manager's
+    boundaries since the previous plan, up to and including k (k - n_pl < k_j <= k, k_j >= 0)."""
+    return [k - j * n_sm for j in range(n_pl // n_sm - 1, -1, -1) if k - j * n_sm >= 0]
+
+
+def fsr_history(samples: dict, k: int, n_sm: int, n_pl: int, dt_s: float) -> np.ndarray:
+    """(m, 9) rows [t_s, 8 cells] from ``samples`` {physics step: cells} for a plan at step k
+    (:func:`fsr_history_times`); the batch runner and the gait node build it the same way."""
+    return np.array([np.r_[kj * dt_s, samples[kj]] for kj in fsr_history_times(k, n_sm, n_pl)], dtype=float)
+
+
+def robot_state(frame, rpy=None, fsr_history=None) -> RobotState:
     """controller.SensorFrame -> gait_api.RobotState (torso roll/pitch/yaw from the IMU quaternion)."""
     if rpy is None:
         roll, pitch = quat_to_rp(frame.torso_quat)
@@ -34,7 +46,7 @@ def robot_state(frame, rpy=None) -> RobotState:
         rpy = np.array([roll, pitch, yaw])
     return RobotState(t_s=frame.t_s, joint_pos=np.array(frame.joint_pos), joint_vel=np.array(frame.joint_vel),
                       fsr=np.array(frame.fsr), gyro=np.array(frame.gyro), accel=np.array(frame.accel),
-                      torso_rpy=rpy)
+                      torso_rpy=rpy, fsr_history=fsr_history)
 
 
 def steps_of(period_s: float, dt_s: float, what: str) -> int:

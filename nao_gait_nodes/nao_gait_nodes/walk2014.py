@@ -17,17 +17,27 @@ execute it:
   are shared between the feet (``leftL/R``), the swing foot is lifted by
   ``base + 0.01|forward| + 0.02|left|``. In world terms the support foot is fixed
   and the body (Plan.com) moves; Plan.l_sole / r_sole are the world feet.
-* lateral body sway: the body shifts over the support foot on a sinusoid
-  ``A(T) sin(π t/T)``, whose amplitude is the inverted-pendulum swing offset for
-  the step period, A(T) = D/2 (1 − 1/cosh(k_c T/2)) (:func:`sway_amplitude`,
-  the thesis figure "CoM swinging offset vs. step duration"; Walk2014's
-  "inverted-pendulum-like dynamics").
-* FSR logic control (:class:`FsrSwitchLogic`): the support switches when,
-  after ``switch_min_fraction``·T, the filtered weight has moved to the swing
-  foot (lateral centre of pressure past the midline towards the swing foot by a
-  dead-band; equivalently the swing foot's filtered total exceeds the support
-  foot's), or after ``switch_timeout_fraction``·T.
-* pressure filter G(s) = ω_c / (s + ω_c) on each foot's FSR total
+* no imposed lateral sway: the body base stays between the feet (it moves only
+  with the forward / sideward strides). As in rUNSWift, the sway arises from
+  lifting the feet alternately ("T generates the forcing function by
+  alternatively lifting each foot"): the lifted leg unloads one side, the body
+  rocks over the other foot, and the FSR timing locks the steps to that rocking.
+  The pendulum relation A(T) = D/2 (1 − 1/cosh(k_c T/2)) is kept only as a
+  reference figure (:func:`sway_amplitude`); the plan does not use it.
+* FSR logic control (:class:`FsrSwitchLogic`) on the 5 ms FSR stream
+  (``RobotState.fsr_history``, the state manager's rate; the 20 ms sample when
+  no history is given): each cell is filtered by G(s), the lateral centre of
+  pressure ZMPL = Σ F_i y_i / Σ F_i uses the cells' lateral positions y_i (the
+  model's FSR positions in nao_v6_params.yaml, plus ± half the foot spacing),
+  a *weight-has-shifted* gate latches when ZMPL crosses from the support side
+  to the swing side (beyond a dead-band), and the support switches at the 5 ms
+  sample where the gate is set and t > ``switch_min_fraction``·T (rUNSWift:
+  "driven by the ZMP switching sign, but must be > T/2"), or when t >
+  ``switch_timeout_fraction``·T ("if > 3T we switch to try to revive").
+* step period rules: nominal T = BASE_WALK_PERIOD + gain·|left|/max_left,
+  clipped to [min_step_period_s, max_step_period_s]; the FSR ends each step
+  inside [switch_min_fraction·T, switch_timeout_fraction·T].
+* pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
   (:class:`FirstOrderFilter`, exact zero-order-hold discretisation by default,
   Tustin on request).
 * gyro feedback on the support ankle: pitch/roll offsets = k · filtered gyro.
@@ -45,13 +55,27 @@ from typing import List, Optional
 
 import numpy as np
 
+import yaml
+
 from nao_sim_bridge.contract import FSR_CELLS, FSR_CELLS_LEFT
+from nao_sim_bridge.model import PARAMS_YAML
 
 from .gait_api import Plan, RobotState, standing_plan
 from .gait_api import feet_side_by_side, settle_plan
 from .lipm3d import _positive, _rot, _wrap, clamp_command, com_swing_offset, lift_profile, load_config, pendulum_constant, smooth_step
 
 N_LEFT_CELLS = len(FSR_CELLS_LEFT)
+
+
+def fsr_cell_lateral_m(foot_spacing_m: float) -> np.ndarray:
+    """Lateral position y_i [m] of the 8 FSR cells (FSR_CELLS order) from the midline between the
+    feet: the model's cell positions in the ankle frame (nao_v6_params.yaml ``fsr``, NAO_FACTS §4)
+    plus ± half the foot spacing (left +, right −), the feet side by side."""
+    with open(PARAMS_YAML) as f:
+        cells = yaml.safe_load(f)["fsr"]
+    half = 0.5 * float(foot_spacing_m)
+    return np.array([float(cells[c][1]) + (half if i < N_LEFT_CELLS else -half)
+                     for i, c in enumerate(FSR_CELLS)])
 
 
 # ---------------------------------------------------------------------------
@@ -99,26 +123,43 @@ class FirstOrderFilter:
 class FsrSwitchLogic:
     """Walk2014's logic control for the support-foot switch (thesis slide "Logic control").
 
-    ``update(t_phase, T, fsr, swing_side, dt)`` filters the two foot totals with
-    G(s) and returns True when the support must change:
+    ``update(t_phase, T, fsr, swing_side, dt)`` takes one FSR sample (8 cells, FSR_CELLS order),
+    filters each cell with G(s) and returns True when the support must change:
 
-    * t_phase > switch_min_fraction · T, the total force exceeds min_total_force_n,
-      and the lateral centre of pressure ZMPL = (F_L − F_R)/(F_L + F_R) · w/2
-      (relative to the midline between the soles, + = left) lies on the swing
-      side beyond cop_deadband_m (Walk2014: sign change of ZMPL; the dead-band
-      keeps noise around zero from switching), or
-    * t_phase > switch_timeout_fraction · T ("stuck" situations).
+    * the lateral centre of pressure ZMPL = Σ F_i y_i / Σ F_i (y_i: :func:`fsr_cell_lateral_m`,
+      + = left) of the filtered cells, when Σ F_i > min_total_force_n (else ZMPL = 0: in the air);
+    * the weight-has-shifted gate latches once ZMPL, having been on the support side (or at the
+      midline) at an earlier sample of this step, lies on the swing side beyond cop_deadband_m
+      (the sign change of ZMPL, with a dead-band so that noise about zero does not set it);
+    * switch when the gate is set and t_phase > switch_min_fraction · T, or when
+      t_phase > switch_timeout_fraction · T ("stuck" situations).
+
+    :meth:`new_step` clears the gate at each support change.
     """
 
     def __init__(self, cfg: dict):
         self.cfg = cfg
+        self.cell_y = fsr_cell_lateral_m(cfg["foot_spacing_m"])
         self.filter = FirstOrderFilter(cfg["pressure_omega_c_radps"], cfg["fsr_dt_s"],
-                                       cfg["pressure_discretisation"], y0=np.zeros(2))
+                                       cfg["pressure_discretisation"], y0=np.zeros(len(FSR_CELLS)))
         self.zmpl = 0.0
         self.totals = np.zeros(2)
+        self.new_step()
 
-    def reset(self, totals=None) -> None:
-        self.filter.reset(np.zeros(2) if totals is None else np.asarray(totals, dtype=float))
+    def reset(self, cells=None) -> None:
+        self.filter.reset(np.zeros(len(FSR_CELLS)) if cells is None else np.asarray(cells, dtype=float))
+        self.new_step()
+
+    def new_step(self) -> None:
+        """A new support phase: the gate waits for the weight to cross again."""
+        self.weight_has_shifted = False
+        self._was_on_support_side = False
+
+    def cop_lateral(self, cells) -> float:
+        """ZMPL [m] of the 8 cell forces, 0 below min_total_force_n."""
+        cells = np.asarray(cells, dtype=float)
+        total = float(cells.sum())
+        return float(cells @ self.cell_y) / total if total > self.cfg["min_total_force_n"] else 0.0
 
     def update(self, t_phase: float, T: float, fsr, swing_side: int, dt: Optional[float] = None) -> bool:
         fsr = np.asarray(fsr, dtype=float).reshape(-1)
@@ -126,35 +167,33 @@ class FsrSwitchLogic:
             raise ValueError(f"fsr must hold {len(FSR_CELLS)} cells in FSR_CELLS order, got shape {fsr.shape}")
         if swing_side not in (1, -1):
             raise ValueError(f"swing_side must be +1 (left) or -1 (right), got {swing_side}")
-        raw = np.array([fsr[:N_LEFT_CELLS].sum(), fsr[N_LEFT_CELLS:].sum()])
-        self.totals = np.asarray(self.filter.update(raw, dt))
-        total = float(self.totals.sum())
+        cells = np.asarray(self.filter.update(fsr, dt))
+        self.totals = np.array([cells[:N_LEFT_CELLS].sum(), cells[N_LEFT_CELLS:].sum()])
         c = self.cfg
-        if total > c["min_total_force_n"]:
-            self.zmpl = (self.totals[0] - self.totals[1]) / total * 0.5 * c["foot_spacing_m"]
-        else:
-            self.zmpl = 0.0
+        airborne = float(cells.sum()) <= c["min_total_force_n"]
+        self.zmpl = self.cop_lateral(cells)
+        if not airborne:
+            if swing_side * self.zmpl <= c["cop_deadband_m"]:
+                self._was_on_support_side = True
+            elif self._was_on_support_side:
+                self.weight_has_shifted = True
         if t_phase > c["switch_timeout_fraction"] * T:
             return True
-        if t_phase <= c["switch_min_fraction"] * T or total <= c["min_total_force_n"]:
-            return False
-        return swing_side * self.zmpl > c["cop_deadband_m"]
+        return self.weight_has_shifted and t_phase > c["switch_min_fraction"] * T and not airborne
 
 
 def sway_amplitude(step_duration_s, cfg: Optional[dict] = None):
-    """Walk2014 lateral body sway amplitude [m] for a step period T [s].
-
-    The inverted-pendulum-like relation: the swing offset of periodic LIPM
-    walking, A(T) = D/2 (1 − 1/cosh(k_c T/2)), k_c = sqrt(g/h) (see
-    :func:`nao_gait_nodes.lipm3d.com_swing_offset`), times ``sway_scale``.
-    Increases monotonically with T: slower steps need a larger sway.
+    """Reference figure only (the plan imposes no sway): the lateral CoM swing [m] a periodic
+    inverted pendulum has for a step period T [s], A(T) = D/2 (1 − 1/cosh(k_c T/2)),
+    k_c = sqrt(g/h) (see :func:`nao_gait_nodes.lipm3d.com_swing_offset`).
+    Increases monotonically with T. In Walk2014 the sway arises from lifting the feet.
     """
     return _sway(step_duration_s, load_config("walk2014", cfg))
 
 
 def _sway(step_duration_s, c: dict):
     k = pendulum_constant(c["g_mps2"], c["com_height_m"])
-    return c["sway_scale"] * com_swing_offset(step_duration_s, c["sway_origin_distance_m"], k)
+    return com_swing_offset(step_duration_s, c["sway_origin_distance_m"], k)
 
 
 # ---------------------------------------------------------------------------
@@ -173,8 +212,6 @@ class W14Phase:
     rel_w1: np.ndarray
     yaw1: float            # swing sole yaw at the end
     lift_m: float
-    sway_m: float          # sway amplitude A(T)
-    sway_res: float        # lateral sway left over from the previous step (faded out)
     z_ground: float
     com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base [m]
 
@@ -186,16 +223,9 @@ class W14Phase:
                         self.rel_s0[1] + (self.rel_s1[1] - self.rel_s0[1]) * smo], axis=-1)
         return self.support[:2] - rel @ _rot(self.support[3]).T
 
-    def sway(self, t):
-        phi = (np.asarray(t, dtype=float) - self.t0) / self.T
-        fade = 1.0 - smooth_step(phi)
-        return self.side * self.sway_m * np.sin(np.pi * phi) + self.sway_res * fade
-
     def com_xy(self, t):
-        """Body (CoM) = base + lateral sway + the forward CoM offset, in the support frame axes."""
-        R = _rot(self.support[3])
-        s = self.sway(t)
-        return self.base(t) + np.stack([np.full_like(s, self.com_offset_x), s], axis=-1) @ R.T
+        """Body (CoM) = base + the forward CoM offset (support frame axes); no imposed lateral sway."""
+        return self.base(t) + _rot(self.support[3]) @ np.array([self.com_offset_x, 0.0])
 
     def swing(self, t):
         t = np.asarray(t, dtype=float)
@@ -209,7 +239,7 @@ class W14Phase:
 
 
 class Walk2014Gait:
-    """Walk2014 behind the :class:`GaitGenerator` interface (FSR-timed steps, body sway, gyro feedback)."""
+    """Walk2014 behind the :class:`GaitGenerator` interface (FSR-timed steps on the 5 ms stream, gyro feedback)."""
 
     name = "walk2014"
 
@@ -218,7 +248,9 @@ class Walk2014Gait:
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "foot_spacing_m", "pressure_omega_c_radps",
                   "fsr_dt_s", "gyro_omega_c_radps", "horizon_s", "plan_dt_s", "sway_origin_distance_m",
-                  "switch_timeout_fraction")
+                  "switch_timeout_fraction", "min_step_period_s", "max_step_period_s")
+        if c["min_step_period_s"] > c["max_step_period_s"]:
+            raise ValueError("need min_step_period_s <= max_step_period_s")
         if not 0 <= c["switch_min_fraction"] < c["switch_timeout_fraction"]:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
@@ -229,6 +261,7 @@ class Walk2014Gait:
         self._phase: Optional[W14Phase] = None
         self._stand = None
         self._t_last: Optional[float] = None
+        self._t_fsr: Optional[float] = None
         self._T_meas: Optional[float] = None
         self.switch_times: List[float] = []
 
@@ -245,6 +278,7 @@ class Walk2014Gait:
         self._cmd = np.zeros(3)
         self._step = np.zeros(3)
         self._t_last = None
+        self._t_fsr = None
         self._T_meas = None
         self.switch_times = []
         self.logic.reset()
@@ -258,9 +292,12 @@ class Walk2014Gait:
         return self._phase
 
     def period(self, vy: float) -> float:
-        """T = T_base + gain · |left| / max_left (Walk2014: longer steps when side-stepping)."""
+        """Nominal step period T = BASE_WALK_PERIOD + gain · |left| / max_left (Walk2014: longer
+        steps when side-stepping), clipped to [min_step_period_s, max_step_period_s]. The FSR ends
+        the step between switch_min_fraction · T and switch_timeout_fraction · T."""
         c = self.cfg
-        return c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["max_speed_y_mps"]
+        T = c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["max_speed_y_mps"]
+        return float(np.clip(T, c["min_step_period_s"], c["max_step_period_s"]))
 
     def plan(self, t_s: float, state: RobotState) -> Plan:
         if self._stand is None:
@@ -270,29 +307,37 @@ class Walk2014Gait:
         self._t_last = t_s
         gyro = np.zeros(2) if state is None else np.asarray(state.gyro, dtype=float).reshape(-1)[:2]
         g_f = np.asarray(self.gyro_filter.update(gyro, dt))
+        samples = self._fsr_samples(t_s, state)
         if self._phase is None:
-            if state is not None:
-                self.logic.update(0.0, 1.0, state.fsr, 1, dt)
+            for t_k, fsr_k in samples:
+                self.logic.update(0.0, 1.0, fsr_k, 1, self._fsr_dt(t_k))
             if not np.any(self._cmd != 0):
                 return self._standing_plan(t_s)
             self._settle = None
             self._phase = self._start_phase(t_s)
-        ph = self._phase
-        if state is not None:
-            switch = self.logic.update(t_s - ph.t0, ph.T, state.fsr, -ph.side, dt)
-        else:
-            switch = t_s - ph.t0 > self.cfg["switch_timeout_fraction"] * ph.T
-        if switch and self._stops_at_switch(ph, t_s):
-            return self._standing_plan(t_s)
-        if switch:
-            dur = t_s - ph.t0
+            self.logic.new_step()
+            samples = []
+        if state is None:       # no measurement: only the timeout ends a step
+            samples = [(t_s, None)]
+        for t_k, fsr_k in samples:
+            ph = self._phase
+            if fsr_k is None:
+                switch = t_k - ph.t0 > self.cfg["switch_timeout_fraction"] * ph.T
+            else:
+                switch = self.logic.update(t_k - ph.t0, ph.T, fsr_k, -ph.side, self._fsr_dt(t_k))
+            if not switch:
+                continue
+            if self._stops_at_switch(ph, t_k):
+                return self._standing_plan(t_s)
+            dur = t_k - ph.t0
             if len(self.switch_times) >= 2 and self.cfg["stride_uses_measured_period"]:
                 a = self.cfg["period_average_weight"]
                 self._T_meas = dur if self._T_meas is None else (1 - a) * self._T_meas + a * dur
             self._step = self._ratchet(self._step)
-            ph = self._next_phase(ph, t_s, self._step)
-            self._phase = ph
-            self.switch_times.append(t_s)
+            self._phase = self._next_phase(ph, t_k, self._step)
+            self.logic.new_step()
+            self.switch_times.append(t_k)
+        ph = self._phase
         # predicted rest of the plan: current step ends at T (or imminently when late)
         phases = [ph]
         t_end = t_s + self.cfg["horizon_s"]
@@ -307,6 +352,30 @@ class Walk2014Gait:
         off = np.clip(np.array([c["k_ankle_pitch"] * g_f[1], c["k_ankle_roll"] * g_f[0]]),
                       -c["max_ankle_offset_rad"], c["max_ankle_offset_rad"])
         return self._sample(phases, ends, t_s, t_end, off)
+
+    def _fsr_samples(self, t_s: float, state: Optional[RobotState]):
+        """The FSR samples to process at this plan: the 5 ms history when the state carries it,
+        else the plan-rate sample; samples at or before the last one processed are skipped."""
+        if state is None:
+            return []
+        hist = getattr(state, "fsr_history", None)
+        if hist is None:
+            rows = [(t_s, np.asarray(state.fsr, dtype=float))]
+        else:
+            hist = np.asarray(hist, dtype=float)
+            if hist.ndim != 2 or hist.shape[1] != 1 + len(FSR_CELLS):
+                raise ValueError(f"fsr_history must be (m, {1 + len(FSR_CELLS)}) rows [t, cells], got {hist.shape}")
+            if hist.shape[0] and (np.any(np.diff(hist[:, 0]) <= 0) or hist[-1, 0] > t_s + 1e-9):
+                raise ValueError("fsr_history times must increase and end at or before the plan time")
+            rows = [(float(r[0]), r[1:]) for r in hist]
+        last = self._t_fsr
+        return [(t, f) for t, f in rows if last is None or t > last + 1e-12]
+
+    def _fsr_dt(self, t_k: float) -> Optional[float]:
+        """Time since the previous FSR sample (None for the first: the filter's fsr_dt_s)."""
+        dt = None if self._t_fsr is None else t_k - self._t_fsr
+        self._t_fsr = t_k
+        return dt
 
     # -- phases --------------------------------------------------------------
     def _start_phase(self, t_s: float) -> W14Phase:
@@ -323,7 +392,6 @@ class Walk2014Gait:
         return W14Phase(side=-swing, t0=t_s, T=T, support=support.copy(), swing0=swing_pose.copy(),
                         rel_s0=rel_s0, rel_w0=rel_w0, rel_s1=rel_s0.copy(), rel_w1=rel_w0.copy(),
                         yaw1=float(swing_pose[3]), lift_m=self.cfg["base_foot_lift_m"] / 3.5,
-                        sway_m=float(_sway(T, self.cfg)), sway_res=0.0,
                         z_ground=float(support[2]), com_offset_x=self.cfg["com_offset_x_m"])
 
     def _ratchet(self, step: np.ndarray) -> np.ndarray:
@@ -360,14 +428,9 @@ class Walk2014Gait:
         rel_w1 = np.array([0.5 * d_step, swing_side * half_w + l_w])
         turn = wz * 2.0 * T if (wz != 0 and np.sign(wz) == swing_side) else 0.0
         lift = c["base_foot_lift_m"] + c["lift_forward_gain"] * abs(vx * 2 * T) + c["lift_left_gain"] * abs(l_cycle)
-        sway_prev = float(ph.sway(t_sw))
-        A = float(_sway(T, self.cfg))
-        # express the leftover sway in the new frame's lateral axis
-        res_world = _rot(ph.support[3]) @ np.array([0.0, sway_prev])
-        res = float((R.T @ res_world)[1])
         return W14Phase(side=side, t0=t_sw, T=T, support=new_support, swing0=new_swing0,
                         rel_s0=rel_s0, rel_w0=rel_w0, rel_s1=rel_s1, rel_w1=rel_w1,
-                        yaw1=_wrap(new_support[3] + turn), lift_m=lift, sway_m=A, sway_res=res,
+                        yaw1=_wrap(new_support[3] + turn), lift_m=lift,
                         z_ground=float(new_support[2]), com_offset_x=self.cfg["com_offset_x_m"])
 
     def _stops_at_switch(self, ph: W14Phase, t_s: float) -> bool:

@@ -4,8 +4,10 @@
 
 g_mps2: 9.81
 com_height_m: 0.26            # CoM above the sole in the walking stance (NAO_FACTS §3, CALC)
-step_duration_s: 0.25         # T: BASE_WALK_PERIOD (paper: 0.23-0.25 s; the thesis sway run uses 0.2)
+step_duration_s: 0.23         # T: BASE_WALK_PERIOD (paper: 0.23-0.25 s; rUNSWift code 0.23)
 period_left_gain_s: 0.1       # T = T_base + 0.1 |left| / max_left: longer steps when side-stepping (paper)
+min_step_period_s: 0.2        # ASSUMPTION: nominal T clipped to [0.2, 0.5] s (0.2 = the thesis's fastest step; 0.5 = twice the base)
+max_step_period_s: 0.5
 com_offset_x_m: 0.01          # COM_OFFSET: CoM kept 1 cm ahead of the body base / ankles (paper; B-Human torsoOffset 12 mm)
 foot_spacing_m: 0.10          # lateral distance of the sole centres (NAO hip spacing 100 mm)
 max_speed_x_mps: 0.35         # max forward speed (paper: 0.3 m/s; raised so the thesis's 32.77 cm/s is not clamped)
@@ -19,15 +21,15 @@ lift_forward_gain: 0.01       # maxFootHeight = base + 0.01 |forward| + 0.02 |le
 lift_left_gain: 0.02
 stride_uses_measured_period: false # true: stride = speed x (running mean of the FSR step periods), see walk2014.py; false: speed x T (Walk2014)
 period_average_weight: 0.3    # weight of the newest period in that running mean
-# FSR logic control (support switch)
-switch_min_fraction: 0.75     # no switch before 0.75 T ("avoids bounce", paper)
-switch_timeout_fraction: 1.5  # forced switch after this many T (robot code: 3 T, its simulator branch: 1 T)
-cop_deadband_m: 0.005         # |lateral CoP - midline| must exceed this on the swing side (noise rejection)
+# FSR logic control (support switch), decided on the 5 ms FSR stream (RobotState.fsr_history)
+switch_min_fraction: 0.5      # no switch before T/2 (rUNSWift: "driven by the ZMP switching sign, but must be > T/2")
+switch_timeout_fraction: 3.0  # forced switch after 3 T (rUNSWift: "if > 3*T we switch to try to revive")
+cop_deadband_m: 0.005         # ASSUMPTION: the weight-has-shifted gate needs the lateral CoP this far on the swing side (noise rejection)
 min_total_force_n: 5.0        # below this total the robot is in the air: no switch
 # pressure filter G(s) = omega_c / (s + omega_c) on each foot's FSR total
 pressure_omega_c_radps: 25.0  # cut-off (chosen: ~4 Hz keeps the 2-4 Hz gait and rejects impact spikes)
 pressure_discretisation: exact  # exact (zero-order hold) or tustin
-fsr_dt_s: 0.02                # sample period of the filter (the planner period)
+fsr_dt_s: 0.005               # sample period of the filter: the state manager's 5 ms FSR stream (variable dt is passed per sample)
 # gyro feedback on the support ankle: offset = k * filtered gyro
 gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 10 ms (paper) = -ln(0.8)/0.01
 # Measured on the simulated NAO (batch, 20 s, 0.15 m/s forward and 0.05 m/s sideward), once the
@@ -37,9 +39,9 @@ gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 1
 k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]
 k_ankle_roll: 0.02            # ankle roll offset per gyro x [rad per rad/s]
 max_ankle_offset_rad: 0.15    # clamp of the feedback offsets
-# CoM sway: amplitude = com_swing_offset(T) of the inverted pendulum, times this scale
-sway_origin_distance_m: 0.0808  # D of the pendulum relation (foot spacing with the ZMP 9.6 mm inside each sole centre, as lipm3d)
-sway_scale: 1.0
+# No imposed sway (the sway arises from lifting the feet). Kept for the reference figure
+# walk2014.sway_amplitude only: D of the pendulum relation (as lipm3d)
+sway_origin_distance_m: 0.0808
 # Plan.support is 0 (double support) while the swing foot is planned lower than this: the
 # feet share the ground around the hand-over (the pendulum itself switches instantly)
 double_support_height_m: 0.002
