@@ -4,7 +4,10 @@ Thin adapter around :class:`nao_gait_nodes.tiers.PlannerTier`:
 
 * in:  ``/joint_states_20ms``, ``/sensors/imu_20ms``, ``/sensors/fsr/cells_20ms`` (paired by
        stamp), ``/gait/predicted_state`` (the state manager's prediction for this start),
-       ``/cmd_vel`` (live walk command);
+       ``/cmd_vel`` (live walk command), ``/sensors/fsr/cells_5ms`` (the FSR at the state
+       manager's rate: each plan gets the samples since the previous plan as
+       ``RobotState.fsr_history``, built by ``tiers.fsr_history`` as the batch runner does;
+       in lockstep the plan waits for them);
 * out: ``/gait/plan`` stamped with the sample it answers.
 
 The world frame is the stance at the bridge's start keyframe: the node takes the sole
@@ -19,6 +22,7 @@ import time
 import numpy as np
 from rclpy.node import Node
 
+from nao_sim_bridge import contract
 from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
 from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
@@ -28,7 +32,7 @@ from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, run_n
 from .sync import StampSync
 from .gaits import registered_gaits
 from .viz import plan_shapes, sole_box
-from .tiers import PlannerTier, robot_state
+from .tiers import PlannerTier, fsr_history, fsr_history_times, robot_state
 
 DEFAULTS = package_config(__file__, "gait_node")
 DESCRIPTIONS = parameter_comments(config_path(__file__, "gait_node"))
@@ -38,6 +42,7 @@ PARAM_RULES = {   # sanity bounds (a step outside 10 us..1 s is a typo), not mod
     "command_at_s": ParamRule(range=(0.0, 1e9)),
 }
 INPUTS = ("/joint_states_20ms", "/sensors/imu_20ms", "/sensors/fsr/cells_20ms")
+FSR_5MS = "/sensors/fsr/cells_5ms"
 
 
 def keyframe_soles(keyframe: str):
@@ -69,6 +74,10 @@ class GaitNode(Node):
             contract_subscription(self, name, lambda m, n=name: self._on_input(n, m))
         contract_subscription(self, "/gait/predicted_state", self._on_predicted)
         contract_subscription(self, "/cmd_vel", self._on_cmd_vel)
+        self.n_sm = int(round(contract.STATE_MANAGER_DT_S * 1e9 / self.dt_ns))
+        self.n_pl = int(round(contract.PLANNER_DT_S * 1e9 / self.dt_ns))
+        self.fsr_5ms = {}       # step -> 8 cells of the 5 ms stream
+        contract_subscription(self, FSR_5MS, self._on_fsr_5ms)
         self.samples = []       # [(step, SensorFrame)] waiting for their prediction
         self.predicted = {}     # step -> prediction dict
         self.started = False
@@ -114,6 +123,19 @@ class GaitNode(Node):
             self.samples.append((k_ns, frame))
         self._process()
 
+    def _on_fsr_5ms(self, msg) -> None:
+        try:
+            k = step_index(msg, self.dt_ns)
+            cells = np.array(msg.effort, dtype=float)
+            if cells.shape != (len(contract.FSR_CELLS),):
+                raise ValueError(f"{FSR_5MS}: expected {len(contract.FSR_CELLS)} cells, got {cells.shape}")
+        except ValueError as e:
+            self.diag.reject(FSR_5MS, e)
+            return
+        if k > self.last_k:
+            self.fsr_5ms[k] = cells
+        self._process()
+
     def _on_predicted(self, msg) -> None:
         try:
             k = step_index(msg, self.dt_ns)
@@ -136,12 +158,22 @@ class GaitNode(Node):
             pred = self.predicted.pop(k, None)
             if self.started and pred is None and self.p["lockstep"]:
                 return                          # wait for the state manager's prediction
+            need = fsr_history_times(k, self.n_sm, self.n_pl)
+            if self.p["lockstep"] and any(kj not in self.fsr_5ms for kj in need):
+                if pred is not None:
+                    self.predicted[k] = pred
+                return                          # wait for the 5 ms FSR samples of this plan
             self.samples.pop(0)
             self.last_k = k
             for old in [s for s in self.predicted if s < k]:
                 del self.predicted[old]
+            have = [kj for kj in need if kj in self.fsr_5ms]
+            hist = fsr_history(self.fsr_5ms, k, self.n_sm, self.n_pl, self.p["physics_dt_s"]) \
+                if len(have) == len(need) else None    # not lockstep and a sample lost: the 20 ms sample only
+            for old in [s for s in self.fsr_5ms if s <= k]:
+                del self.fsr_5ms[old]
             t0 = time.perf_counter()
-            state = robot_state(frame)
+            state = robot_state(frame, fsr_history=hist)
             if not self.started:
                 self.tier.start(state, self.l0, self.r0)
                 self.started = True
