@@ -247,7 +247,7 @@ class Walk2014Gait:
         self.cfg = load_config("walk2014", config)
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "foot_spacing_m", "pressure_omega_c_radps",
-                  "fsr_dt_s", "gyro_omega_c_radps", "horizon_s", "plan_dt_s", "sway_origin_distance_m",
+                  "fsr_dt_s", "gyro_dt_s", "gyro_omega_c_radps", "horizon_s", "plan_dt_s", "sway_origin_distance_m",
                   "switch_timeout_fraction", "min_step_period_s", "max_step_period_s")
         if c["min_step_period_s"] > c["max_step_period_s"]:
             raise ValueError("need min_step_period_s <= max_step_period_s")
@@ -255,7 +255,7 @@ class Walk2014Gait:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
         self.logic = FsrSwitchLogic(c)
-        self.gyro_filter = FirstOrderFilter(c["gyro_omega_c_radps"], c["fsr_dt_s"], "exact", y0=np.zeros(2))
+        self.gyro_filter = FirstOrderFilter(c["gyro_omega_c_radps"], c["gyro_dt_s"], "exact", y0=np.zeros(2))
         self._cmd = np.zeros(3)
         self._step = np.zeros(3)       # ratcheted forward / left speeds, turn rate used for the steps
         self._phase: Optional[W14Phase] = None

@@ -31,6 +31,7 @@ pressure_omega_c_radps: 25.0  # cut-off (chosen: ~4 Hz keeps the 2-4 Hz gait and
 pressure_discretisation: exact  # exact (zero-order hold) or tustin
 fsr_dt_s: 0.005               # sample period of the filter: the state manager's 5 ms FSR stream (variable dt is passed per sample)
 # gyro feedback on the support ankle: offset = k * filtered gyro
+gyro_dt_s: 0.02               # the gyro filter runs once per plan (the planner period; its first sample's dt)
 gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 10 ms (paper) = -ln(0.8)/0.01
 # Measured on the simulated NAO (batch, 20 s, 0.15 m/s forward and 0.05 m/s sideward), once the
 # stabilizer applies the offsets: pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fall or slow

@@ -225,7 +225,7 @@ class DmpGait:
         w = load_config("walk2014")
         self._w14 = w
         self.k_c = math.sqrt(float(c["g_mps2"]) / float(c["com_height_m"]))
-        self.gyro_filter = FirstOrderFilter(w["gyro_omega_c_radps"], w["fsr_dt_s"], "exact", y0=np.zeros(2))
+        self.gyro_filter = FirstOrderFilter(w["gyro_omega_c_radps"], w["gyro_dt_s"], "exact", y0=np.zeros(2))
         self._layout = None
         self._t0 = None
         self._t_last = None
