@@ -7,7 +7,7 @@ Thin adapter around :class:`nao_gait_nodes.tiers.PlannerTier`:
        ``/cmd_vel`` (live walk command), ``/sensors/fsr/cells_5ms`` (the FSR at the state
        manager's rate: each plan gets the samples since the previous plan as
        ``RobotState.fsr_history``, built by ``tiers.fsr_history`` as the batch runner does;
-       in lockstep the plan waits for them);
+       in lockstep the plan waits for them; only for a gait with ``uses_fsr_history``, Walk2014);
 * out: ``/gait/plan`` stamped with the sample it answers.
 
 The world frame is the stance at the bridge's start keyframe: the node takes the sole
@@ -77,7 +77,10 @@ class GaitNode(Node):
         self.n_sm = int(round(contract.STATE_MANAGER_DT_S * 1e9 / self.dt_ns))
         self.n_pl = int(round(contract.PLANNER_DT_S * 1e9 / self.dt_ns))
         self.fsr_5ms = {}       # step -> 8 cells of the 5 ms stream
-        contract_subscription(self, FSR_5MS, self._on_fsr_5ms)
+        # only a gait that decides on the 5 ms FSR stream (Walk2014) gets it and waits for it
+        self.uses_fsr_history = bool(getattr(self.tier.gait, "uses_fsr_history", False))
+        if self.uses_fsr_history:
+            contract_subscription(self, FSR_5MS, self._on_fsr_5ms)
         self.samples = []       # [(step, SensorFrame)] waiting for their prediction
         self.predicted = {}     # step -> prediction dict
         self.started = False
@@ -158,7 +161,7 @@ class GaitNode(Node):
             pred = self.predicted.pop(k, None)
             if self.started and pred is None and self.p["lockstep"]:
                 return                          # wait for the state manager's prediction
-            need = fsr_history_times(k, self.n_sm, self.n_pl)
+            need = fsr_history_times(k, self.n_sm, self.n_pl) if self.uses_fsr_history else []
             if self.p["lockstep"] and any(kj not in self.fsr_5ms for kj in need):
                 if pred is not None:
                     self.predicted[k] = pred
@@ -169,7 +172,7 @@ class GaitNode(Node):
                 del self.predicted[old]
             have = [kj for kj in need if kj in self.fsr_5ms]
             hist = fsr_history(self.fsr_5ms, k, self.n_sm, self.n_pl, self.p["physics_dt_s"]) \
-                if len(have) == len(need) else None    # not lockstep and a sample lost: the 20 ms sample only
+                if need and len(have) == len(need) else None   # lost sample (not lockstep): 20 ms only
             for old in [s for s in self.fsr_5ms if s <= k]:
                 del self.fsr_5ms[old]
             t0 = time.perf_counter()

@@ -242,6 +242,8 @@ class Walk2014Gait:
     """Walk2014 behind the :class:`GaitGenerator` interface (FSR-timed steps on the 5 ms stream, gyro feedback)."""
 
     name = "walk2014"
+    #: decides the support switch on RobotState.fsr_history (the 5 ms FSR stream)
+    uses_fsr_history = True
 
     def __init__(self, config: Optional[dict] = None):
         self.cfg = load_config("walk2014", config)
