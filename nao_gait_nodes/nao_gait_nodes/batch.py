@@ -113,7 +113,8 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     if n_sm < 1 or n_pl % n_sm:
         raise ValueError("planner_dt_s must be a multiple of state_manager_dt_s, both >= the physics dt")
     # the same tier objects as the gait and state-manager nodes (tiers.py), in the same order
-    planner = PlannerTier(cfg["gait"], cfg["gait_config"] or None, sc["command"], float(sc["command_at_s"]))
+    planner = PlannerTier(cfg["gait"], cfg["gait_config"] or None, sc["command"], float(sc["command_at_s"]),
+                           heading_config=cfg["heading_hold"] or None)
     smt = StateManagerTier(cfg["state_manager"], n_sm * dt, n_pl * dt, dt)
     stab = Stabilizer(dict(cfg["stabilizer"] or {}, gait=cfg["gait"]), dt_s=dt)
     frame = sim.sensor_frame()

@@ -79,7 +79,7 @@ class PlannerTier:
         if self._command_given:
             vx, vy, wz = self.command
             walking = bool(np.any(self.command != 0))
-            self.gait.set_command(vx, vy, self.heading(t_s, wz, float(state.torso_rpy[2]), walking))
+            self.gait.set_command(*self.heading.command(t_s, vx, vy, wz, state, walking))
         state.predicted = predicted
         return self.gait.plan(t_s, state)
 

@@ -6,6 +6,7 @@ gait: zmp_preview
 gait_config: {}
 stabilizer: {}               # overrides for config/stabilizer.yaml (on top of its per_gait settings)
 state_manager: {}
+heading_hold: {}             # overrides for config/heading_hold.yaml (heading and line hold of the 20 ms tier)
 sim: {}
 log_every_n: 10              # log one sample every n physics steps (10 = 5 ms)
 stop_on_fall: true
