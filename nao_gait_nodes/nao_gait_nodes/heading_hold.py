@@ -18,7 +18,7 @@ def wrap(a: float) -> float:
 
 
 class HeadingHold:
-    def __init__(self, config: Optional[dict] = None):
+    def __init__(self, config: Optional[dict] = None, gait: str = ""):
         self.cfg = load_config("heading_hold", config)
         for k in ("k_psi_per_s", "max_correction_radps", "filter_tau_s"):
             v = float(self.cfg[k])
@@ -28,7 +28,13 @@ class HeadingHold:
         self.psi_f: Optional[float] = None
         self._t: Optional[float] = None
         self.correction = 0.0
-        self.line = LineHold(self.cfg["line_hold"])
+        line = dict(self.cfg["line_hold"])
+        per_gait = line.pop("per_gait", None) or {}
+        for k, v in (per_gait.get(gait) or {}).items():
+            if k not in line:
+                raise ValueError(f"unknown heading_hold.line_hold.per_gait.{gait} key {k!r}")
+            line[k] = v
+        self.line = LineHold(line)
 
     def reset(self, psi0: float) -> None:
         self.psi_ref = float(psi0)

@@ -128,6 +128,9 @@ class Stabilizer:
         self._gv = float(c["virtual_torque_gain"])
         self._w_ret = 2 * math.pi * float(c["virtual_return_hz"])
         self._dc_lim = float(c["virtual_offset_limit_m"])
+        if c["virtual_model"] not in ("local", "handoff"):
+            raise ValueError(f"virtual_model must be 'local' or 'handoff', got {c['virtual_model']!r}")
+        self._handoff = c["virtual_model"] == "handoff"
         self._ankle_lim = float(c["ankle_offset_limit_rad"])
         self._share_single = float(c["torque_ratio_single"])
         self._share_double = 0.5 * float(c["torque_ratio_double"])
@@ -315,8 +318,13 @@ class Stabilizer:
         w = self._w_ret
         w2, ww = 2 * w, w * w
         dt, lim = self.dt, self._dc_lim
-        dcv = (dcv[0] + (virt_acc[0] - w2 * dcv[0] - ww * dc[0]) * dt,
-               dcv[1] + (virt_acc[1] - w2 * dcv[1] - ww * dc[1]) * dt)
+        if self._handoff:     # the planner owns the displaced model (it absorbs virt_acc): no δc here
+            w2 = ww = 0.0
+            virt_acc_local = (0.0, 0.0)
+        else:
+            virt_acc_local = virt_acc
+        dcv = (dcv[0] + (virt_acc_local[0] - w2 * dcv[0] - ww * dc[0]) * dt,
+               dcv[1] + (virt_acc_local[1] - w2 * dcv[1] - ww * dc[1]) * dt)
         dc = (min(max(dc[0] + dcv[0] * dt, -lim), lim), min(max(dc[1] + dcv[1] * dt, -lim), lim))
         self._dc, self._dcv = dc, dcv
         self.dc, self.dcv = np.array(dc), np.array(dcv)

@@ -51,7 +51,7 @@ class PlannerTier:
                  command: Sequence[float] = (0.0, 0.0, 0.0), command_at_s: float = 0.0,
                  heading_config: Optional[dict] = None):
         self.gait = make_gait(gait, gait_config or None)
-        self.heading = HeadingHold(heading_config)
+        self.heading = HeadingHold(heading_config, gait)
         cmd = np.asarray(command, dtype=float)
         if cmd.shape != (3,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"command must be 3 finite numbers (vx, vy, wz), got {command!r}")

@@ -35,6 +35,11 @@ torque_ratio_double: 1.0      # in double support (split evenly over the two fee
 virtual_torque_gain: 1.0
 virtual_return_hz: 1.5
 virtual_offset_limit_m: 0.03
+# Where the displaced desired model lives: local = δc above, integrated here and added to the
+# reference; handoff = Honda §II/§III-B: only τ_virt/(m z_0) is handed on (state manager prediction
+# "virt_acc"), the planner folds it into its model (zmp_preview use_virtual_torque), δc stays 0
+# (with local AND a planner that absorbs it, the displacement is counted twice).
+virtual_model: local
 # Torso orientation wanted: roll 0, pitch from the reference.
 # Joint targets for the joints the gait does not drive: the reset keyframe's values.
 # Swing-leg hip-roll compensation of the servo sag under load (position-controlled NAO) [rad].
