@@ -190,3 +190,24 @@ def test_per_gait_settings_apply_under_explicit_overrides():
     assert c["swing_tilt_compensation"] is True
     with pytest.raises(ValueError, match="per_gait"):
         stabilizer_config({"gait": "moonwalk"})
+
+
+def test_handoff_hands_the_virtual_acceleration_on_without_a_local_model():
+    """virtual_model handoff (Honda §II hand-off): τ_virt/(m z_0) is still reported for the state
+    manager's prediction, but the stabilizer keeps no displaced model of its own (δc = 0), so a
+    planner that absorbs it (zmp_preview use_virtual_torque) does not count it twice."""
+    for model in ("local", "handoff"):
+        s = stab(virtual_model=model)
+        s.set_reference(ref(support=1.0, zmp=(0.02, 0.05)))
+        for _ in range(20):
+            s.update(frame(pitch=0.3))
+        st = s.status
+        assert abs(st["virt_acc"][0]) > 0
+        assert st["virt_acc"][0] == pytest.approx(st["tau_virt"][0] / (s.m * s.z0))
+        if model == "local":
+            assert s.dc[0] * st["tau_virt"][0] > 0
+        else:
+            np.testing.assert_array_equal(s.dc, 0.0)
+            np.testing.assert_array_equal(s.dcv, 0.0)
+    with pytest.raises(ValueError, match="virtual_model"):
+        stab(virtual_model="both")
