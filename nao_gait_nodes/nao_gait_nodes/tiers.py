@@ -63,7 +63,7 @@ class PlannerTier:
                  command: Sequence[float] = (0.0, 0.0, 0.0), command_at_s: float = 0.0,
                  heading_config: Optional[dict] = None):
         self.gait = make_gait(gait, gait_config or None)
-        self.heading = HeadingHold(heading_config)
+        self.heading = HeadingHold(heading_config, gait)
         cmd = np.asarray(command, dtype=float)
         if cmd.shape != (3,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"command must be 3 finite numbers (vx, vy, wz), got {command!r}")
@@ -91,7 +91,7 @@ class PlannerTier:
         if self._command_given:
             vx, vy, wz = self.command
             walking = bool(np.any(self.command != 0))
-            self.gait.set_command(vx, vy, self.heading(t_s, wz, float(state.torso_rpy[2]), walking))
+            self.gait.set_command(*self.heading.command(t_s, vx, vy, wz, state, walking))
         state.predicted = predicted
         return self.gait.plan(t_s, state)
 
