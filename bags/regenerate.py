@@ -241,6 +241,11 @@ def record(name: str, sc: dict, out: Path, log_dir: Path) -> None:
         if bridge.returncode != 0:
             raise RuntimeError(f"{name}: bridge exit {bridge.returncode}: "
                                f"{(log_dir / 'bridge.log').read_text()[-2000:]}")
+        # The run is over when the bridge is: stop the tiers before waiting for the bag to settle
+        # (they publish /diagnostics on a wall-clock timer, so the bag never stops growing).
+        for p in reversed(procs.procs):
+            if p is not rec:
+                procs.stop(p, 10.0)
         wait_until_idle(out)
         procs.stop(rec)
     finally:

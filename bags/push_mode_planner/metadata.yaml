@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 16644953403
+    nanoseconds: 12655196793
   starting_time:
-    nanoseconds_since_epoch: 1797316468170388752
-  message_count: 11103
+    nanoseconds_since_epoch: 1797317869894987660
+  message_count: 11086
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 45
+      message_count: 28
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -476,9 +476,9 @@ rosbag2_bagfile_information:
   files:
     - path: push_mode_planner_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797316468170388752
+        nanoseconds_since_epoch: 1797317869894987660
       duration:
-        nanoseconds: 16644953403
-      message_count: 11103
+        nanoseconds: 12655196793
+      message_count: 11086
   custom_data: ~
   ros_distro: jazzy

@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 5002939502
+    nanoseconds: 5004358893
   starting_time:
-    nanoseconds_since_epoch: 1797315211507939946
+    nanoseconds_since_epoch: 1797317355797268579
   message_count: 9271
   topics_with_message_count:
     - topic_metadata:
@@ -366,9 +366,9 @@ rosbag2_bagfile_information:
   files:
     - path: push_standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797315211507939946
+        nanoseconds_since_epoch: 1797317355797268579
       duration:
-        nanoseconds: 5002939502
+        nanoseconds: 5004358893
       message_count: 9271
   custom_data: ~
   ros_distro: jazzy

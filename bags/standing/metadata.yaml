@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4002775105
+    nanoseconds: 4003309669
   starting_time:
-    nanoseconds_since_epoch: 1797315202151031009
+    nanoseconds_since_epoch: 1797317345653631622
   message_count: 31425
   topics_with_message_count:
     - topic_metadata:
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
     - path: standing_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797315202151031009
+        nanoseconds_since_epoch: 1797317345653631622
       duration:
-        nanoseconds: 4002775105
+        nanoseconds: 4003309669
       message_count: 31425
   custom_data: ~
   ros_distro: jazzy

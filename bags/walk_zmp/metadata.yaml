@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 8136575572
+    nanoseconds: 10442285554
   starting_time:
-    nanoseconds_since_epoch: 1797316937200918421
+    nanoseconds_since_epoch: 1797317790981390025
   message_count: 8442
   topics_with_message_count:
     - topic_metadata:
@@ -454,9 +454,9 @@ rosbag2_bagfile_information:
   files:
     - path: walk_zmp_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797316937200918421
+        nanoseconds_since_epoch: 1797317790981390025
       duration:
-        nanoseconds: 8136575572
+        nanoseconds: 10442285554
       message_count: 8442
   custom_data: ~
   ros_distro: jazzy
