@@ -242,3 +242,35 @@ def test_reset_in_lockstep_restarts_the_cycles_and_the_run_goes_on(ros_domain, p
         assert sorted(set(after)) == pytest.approx([0.005 * k for k in range(61)])
     finally:
         probe.close()
+
+
+def test_reset_in_realtime_keeps_the_pacing(ros_domain, procs):
+    """Fault 7, realtime half: after /sim/reset the bridge paces the new run from the reset on.
+    Before the fix the step count restarted at 0 while the pacing kept its old origin, so the
+    bridge ran unpaced (as fast as it could) after a reset. At a factor of 0.1 a paced bridge
+    advances 0.1 s of sim time per wall second at most; a loaded machine can only make it slower,
+    so the upper bound is safe (a 30 % margin plus one 5 ms pacing slice), and the lower bound only
+    asks that it runs at all."""
+    import time
+    factor = 0.1
+    procs.start(bridge_args(mode="realtime", publish_fast_streams="false", real_time_factor=factor))
+    probe = RosProbe()
+    try:
+        probe.subscribe("/clock", depth=1000)
+        probe.subscribe("/events")
+        assert probe.spin_until(lambda: probe.messages["/clock"]
+                                and stamp_clock(probe.messages["/clock"][-1]) > 0.2, 60), "no clock"
+        res = probe.call(Trigger, "/sim/reset", Trigger.Request())
+        assert res.success, res.message
+        assert probe.spin_until(lambda: any(e.name == "reset" for e in probe.messages["/events"]), 5)
+        assert probe.spin_until(lambda: stamp_clock(probe.messages["/clock"][-1]) < 0.2, 5), \
+            "the clock did not restart after the reset"
+        t0_sim, t0_wall = stamp_clock(probe.messages["/clock"][-1]), time.monotonic()
+        probe.spin_for(2.0)
+        t1_sim, t1_wall = stamp_clock(probe.messages["/clock"][-1]), time.monotonic()
+        advanced, paced_max = t1_sim - t0_sim, factor * (t1_wall - t0_wall) * 1.3 + 0.005
+        assert 0.02 < advanced <= paced_max, \
+            f"after the reset the bridge advanced {advanced:.3f} s of sim time in {t1_wall - t0_wall:.2f} s wall " \
+            f"(paced at {factor}: at most {paced_max:.3f} s)"
+    finally:
+        probe.close()
