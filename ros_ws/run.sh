@@ -68,12 +68,16 @@ if [ -n "$push_at" ]; then
   IFS=, read -r fx fy fz <<<"$push_force"
   bridge+=" -p push_at_s:=$(f "$push_at") -p push_force_N:=[$(f "$fx"),$(f "$fy"),$(f "$fz")]"
 fi
+# the 20 ms planner: the gait node for every gait, except the parallel walk/run/hop planner, whose
+# own node (mode_planner_node) also publishes the ranking on /planner/mode and mode changes on /events
+planner="gait_planner: nao_gait_nodes gait_node"
+[ "$gait" != mode_planner ] || planner="mode_planner: mode_planner_node mode_planner"
 echo "run.sh: $gait walking ($vx, $vy, $wz) for $duration s of sim time ($mode); bag $bag"
 set +e
 "$here/start_graph.sh" --until nao_sim_bridge --grace 10 \
   --node "rosbag2_recorder: nao_sim_bridge recorder -a -o $bag" \
   --node "state_manager: nao_gait_nodes state_manager" \
-  --node "gait_planner: nao_gait_nodes gait_node --ros-args -p gait:=$gait -p command:=$cmd" \
+  --node "$planner --ros-args -p gait:=$gait -p command:=$cmd" \
   --node "nao_sim_bridge: $bridge"
 rc=$?
 set -e

@@ -26,7 +26,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 ARGS = {  # name: (default, description) -- the options of ros_ws/run.sh
-    "gait": ("zmp_preview", "zmp_preview | lipm3d | walk2014"),
+    "gait": ("zmp_preview", "zmp_preview | lipm3d | walk2014 | mode_planner | dmp"),
     "vx": ("0.1", "forward command [m/s]"),
     "vy": ("0.0", "sideward command [m/s]"),
     "wz": ("0.0", "turn command [rad/s]"),
@@ -63,9 +63,14 @@ def _graph(context):
                               name="rosbag2_recorder", output="screen", sigterm_timeout="10")
     state_manager = Node(package="nao_gait_nodes", executable="state_manager", name="state_manager",
                          parameters=[_params("nao_gait_nodes", "state_manager_node")], output="screen")
-    gait_node = Node(package="nao_gait_nodes", executable="gait_node", name="gait_planner",
-                     parameters=[_params("nao_gait_nodes", "gait_node"),
-                                 {"gait": gait, "command": command}], output="screen")
+    if gait == "mode_planner":   # the parallel walk/run/hop planner has its own node (/planner/mode)
+        gait_node = Node(package="mode_planner_node", executable="mode_planner", name="mode_planner",
+                         parameters=[_params("mode_planner_node", "mode_planner_node"),
+                                     {"gait": gait, "command": command}], output="screen")
+    else:
+        gait_node = Node(package="nao_gait_nodes", executable="gait_node", name="gait_planner",
+                         parameters=[_params("nao_gait_nodes", "gait_node"),
+                                     {"gait": gait, "command": command}], output="screen")
     bridge = Node(package="nao_sim_bridge", executable="bridge", name="nao_sim_bridge",
                   parameters=[_params("nao_sim_bridge", "bridge"), bridge_overrides], output="screen")
     end_with_bridge = RegisterEventHandler(OnProcessExit(
