@@ -126,9 +126,7 @@ def markdown(cfg: dict, t: dict) -> str:
 
 
 def plot(cfg: dict, t: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nao_gait_nodes.plots import plt, save_figure   # matplotlib on the Agg backend
     mus = [float(m) for m in cfg["mu_values"]]
     k0 = mus.index(1000.0)
     lab = [f"{m:g}" for m in mus]
@@ -149,9 +147,7 @@ def plot(cfg: dict, t: dict, path: Path) -> None:
         ax.set_ylabel("μ_s")
         ax.set_title(title, fontsize=10)
         fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def main(argv: Optional[List[str]] = None) -> None:

@@ -26,6 +26,16 @@ from nao_gait_nodes import metrics  # noqa: E402
 COLORS = {"zmp_preview": "tab:blue", "lipm3d": "tab:orange", "walk2014": "tab:green"}
 
 
+def save_figure(fig, path, dpi: int) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``; every plot of the project ends here."""
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _by(results, name: str) -> Dict[str, object]:
     return {r.spec.gait: r for r in results if r.spec.name == name}
 
@@ -82,10 +92,7 @@ def com_topview(results, path: Path, dpi: int) -> Optional[Path]:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     fig.suptitle("CoM path seen from above (x and y axes not to the same scale)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def com_sway(results, path: Path, dpi: int, window_s=(6.0, 8.0)) -> Optional[Path]:
@@ -115,10 +122,7 @@ def com_sway(results, path: Path, dpi: int, window_s=(6.0, 8.0)) -> Optional[Pat
         ax.legend(fontsize=8, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle("Lateral CoM sway (sway run)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def _footprints(sole_xy_yaw, z, t, mask, side_sign, outline, ax, color):
@@ -164,10 +168,7 @@ def zmp_cop(results, path: Path, dpi: int, window_s=(6.0, 8.0)) -> Optional[Path
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("ZMP reference and measured CoP against the support polygon (sole outlines)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def push_velocity(results, path: Path, dpi: int, window_s=(-1.0, 3.0)) -> Optional[Path]:
@@ -219,10 +220,7 @@ def push_velocity(results, path: Path, dpi: int, window_s=(-1.0, 3.0)) -> Option
         ax.set_xlabel("time after the push start [s]")
     fig.suptitle("CoM velocity and torso tilt around the push (push run); rejection needs the cycle "
                  "averages within their bands for one cycle")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def make_all(results, out: Path, cfg: dict) -> List[Path]:

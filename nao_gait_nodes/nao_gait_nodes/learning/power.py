@@ -268,9 +268,7 @@ class Power:
 def learning_curve(history: List[dict], path: Path, before: Optional[float] = None,
                    after: Optional[float] = None) -> Path:
     """Plot R of each iteration's rollout(s) and the sampler's best against the rollout count."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nao_gait_nodes.plots import plt, save_figure   # matplotlib on the Agg backend
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     n = 0
     xs, ys, best = [], [], []
@@ -297,12 +295,7 @@ def learning_curve(history: List[dict], path: Path, before: Optional[float] = No
         else:
             ax.set_title("PoWER on the sideward primitive (falls: R ~ -10000)", fontsize=9)
             ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def main(argv=None) -> int:

@@ -48,9 +48,7 @@ def figures(log, gait) -> dict:
 
 def com_topview(runs: dict, path: Path, gait) -> Path:
     """CoM top view (thesis "CoM trajectory (top view)"): one line per run, segments marked."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nao_gait_nodes.plots import plt, save_figure   # matplotlib on the Agg backend
     fig, ax = plt.subplots(figsize=(5.5, 5))
     for label, log in runs.items():
         ax.plot(log.com[:, 0], log.com[:, 1], lw=1.2, label=label + (f" (fell at {log.fallen:.1f} s)" if log.fallen else ""))
@@ -67,12 +65,7 @@ def com_topview(runs: dict, path: Path, gait) -> Path:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("dmp gait: 10 straight + 20 sideward steps + kick\nCoM top view (soles dotted)", fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def main(argv=None) -> int:
