@@ -166,7 +166,9 @@ def test_real_bridge_graph_starts_and_stops(graph_env, procs, tmp_path):
                    "-t")
     assert "/clock [rosgraph_msgs/msg/Clock]" in r.stdout.splitlines(), r.stdout
     assert "/joint_states_20ms [sensor_msgs/msg/JointState]" in r.stdout.splitlines()
-    hz_out = ros2_for(6, "topic", "hz", "/joint_states_20ms", "-s")    # Ctrl-C after 6 s
+    # `topic hz -s` prints once per second of sim time: at a quarter of real time that is every
+    # 4 s of wall time after its subscription is matched, so 6 s gave no line on a loaded machine
+    hz_out = ros2_for(14, "topic", "hz", "/joint_states_20ms", "-s")   # Ctrl-C after 14 s
     rates = re.findall(r"average rate: ([0-9.]+)\n.*window: (\d+)", hz_out)
     assert rates, hz_out
     rate, window = float(rates[-1][0]), int(rates[-1][1])
