@@ -17,6 +17,9 @@ Usage: ros_ws/run.sh [options]
   --push-at S        scripted push at sim time S [s]            (default: none)
   --push-force F     push force fx,fy,fz [N] for 0.1 s          (default 0,10,0)
   --realtime         pace the bridge to the wall clock (default: lockstep, deterministic)
+  --rtf F            real-time factor of --realtime (default 1.0; on a 2-core machine the tiers
+                     keep up at about 0.25: at 1.0 they miss their deadlines and the bridge
+                     holds the robot in a safe stand, see README "Reliability")
   --bag DIR          bag directory to create (default bags/runs/<time>_<gait>)
   --fast-streams     also record the 0.5 ms streams (large bags)
   -h, --help         this help
@@ -28,7 +31,7 @@ USAGE
 }
 
 gait=zmp_preview; vx=0.1; vy=0.0; wz=0.0; duration=10; push_at=""; push_force="0,10,0"
-mode=lockstep; bag=""; fast=false
+mode=lockstep; rtf=1.0; bag=""; fast=false
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -40,13 +43,14 @@ while [ $# -gt 0 ]; do
     --push-at) push_at="$2"; shift 2 ;;
     --push-force) push_force="$2"; shift 2 ;;
     --realtime) mode=realtime; shift ;;
+    --rtf) rtf="$2"; shift 2 ;;
     --bag) bag="$2"; shift 2 ;;
     --fast-streams) fast=true; shift ;;
     *) echo "run.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 num() { [[ "$1" =~ ^-?[0-9]+([.][0-9]+)?$ ]] || { echo "run.sh: $2 must be a number, got '$1'" >&2; exit 2; }; }
-num "$vx" --vx; num "$vy" --vy; num "$wz" --wz; num "$duration" --duration
+num "$rtf" --rtf; num "$vx" --vx; num "$vy" --vy; num "$wz" --wz; num "$duration" --duration
 [ -z "$push_at" ] || num "$push_at" --push-at
 case "$gait" in zmp_preview|lipm3d|walk2014|mode_planner|dmp) ;; *) echo "run.sh: unknown gait '$gait'" >&2; exit 2 ;; esac
 
@@ -61,6 +65,10 @@ mkdir -p "$(dirname "$bag")"
 [ ! -e "$bag" ] || { echo "run.sh: $bag exists already" >&2; exit 2; }
 
 bridge="nao_sim_bridge bridge --ros-args -p mode:=$mode -p duration_s:=$(f "$duration")"
+tier_mode="-p lockstep:=true"   # the tiers wait for each other (lockstep) or take the latest (realtime)
+if [ "$mode" = realtime ]; then
+  bridge+=" -p real_time_factor:=$(f "$rtf")"; tier_mode="-p lockstep:=false"
+fi
 bridge+=" -p controller:=nao_gait_nodes.stabilizer:Stabilizer -p controller_gait:=$gait"
 bridge+=" -p lockstep_wait_topic:=/gait/reference -p publish_fast_streams:=$fast"
 bridge+=" -p start_when_subscribed:=/clock,/ground_truth/odom,/ground_truth/com,/joint_states_5ms,/stabilizer/state"
@@ -76,8 +84,8 @@ echo "run.sh: $gait walking ($vx, $vy, $wz) for $duration s of sim time ($mode);
 set +e
 "$here/start_graph.sh" --until nao_sim_bridge --grace 10 \
   --node "rosbag2_recorder: nao_sim_bridge recorder -a -o $bag" \
-  --node "state_manager: nao_gait_nodes state_manager" \
-  --node "$planner --ros-args -p gait:=$gait -p command:=$cmd" \
+  --node "state_manager: nao_gait_nodes state_manager --ros-args $tier_mode" \
+  --node "$planner --ros-args -p gait:=$gait -p command:=$cmd $tier_mode" \
   --node "nao_sim_bridge: $bridge"
 rc=$?
 set -e
