@@ -23,12 +23,12 @@ line_hold:
   max_correction_mps: 0.03     # ASSUMPTION: bound of the added perpendicular velocity (about 1/3 of
                                # the thesis's slowest sideward speed, 7.3 cm/s)
   filter_tau_s: 0.2            # ASSUMPTION: low-pass of the odometry midpoint (one step, T = 0.2 s)
-  per_gait:                    # overrides per gait (tiers.PlannerTier passes the gait's name)
-    # walk2014: OFF (measured): with k 0.5 it drifts 0.55 cm/m 20 s sideward at 10.43 cm/s (4.42
-    # without), but the 8 s start/turn/stop schedule of tests/test_start_stop_steer.py falls at
-    # 6.87 s (in the stop); with k 0.25 it drifts 1.19 cm/m sideward but 4.68 cm/m over the first
-    # 4 s forward of that schedule (limit 3.5; 2.x without the hold). zmp_preview needs 0.5
-    # (3.17 cm/m sideward at 0.25).
-    walk2014: {enabled: false}
+  per_gait: {}                 # overrides per gait (tiers.PlannerTier passes the gait's name), e.g.
+                               # walk2014: {enabled: false}. None now. Walk2014 (issue 8d, after its
+                               # rewrite, base_foot_lift_m 0.015; batch, 20 s sideward): hold on 0.12 cm/m
+                               # at 5 cm/s, 0.51 at 10.43 (off: 1.75 / 0.20); the 8 s start/turn/stop
+                               # schedule of tests/test_start_stop_steer.py passes only with it on (first
+                               # 4 s forward 1.35 cm/m; off 5.76, limit 3.5). zmp_preview needs k 0.5
+                               # (3.17 cm/m sideward at 0.25).
   min_support_force_n: 5.0     # ASSUMPTION: below this total FSR load neither foot is support
                                # (flight / lifted): the odometry keeps its anchor

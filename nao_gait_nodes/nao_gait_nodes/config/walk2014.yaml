@@ -16,7 +16,10 @@ max_speed_y_mps: 0.15         # max sideward speed
 max_turn_radps: 1.0
 forward_change_mps: 0.05      # FORWARD_CHANGE: largest change of the forward speed per step (Walk2014 ratchet; value chosen for this sim)
 left_change_mps: 0.05         # LEFT_CHANGE: the same for sideward (value chosen)
-base_foot_lift_m: 0.02        # BASE_LEG_LIFT: swing apex (paper 0.012 m; 0.02 here: the servos lag and a 12 mm lift scuffs and slips)
+base_foot_lift_m: 0.015       # BASE_LEG_LIFT: swing apex (paper 0.012 m). 0.015 here (chosen, measured): a 12 mm lift
+                              # scuffs and slips (servo lag); 0.02 saturates the hip pitch servos at T = 0.2 s (sway
+                              # scenario, 7.5 cm/s: hip pitch at the torque ceiling 6.4 % of samples, fell at 12.33 s;
+                              # 0.015: 2.2 %, walks 20 s at 7, 7.5 and 8 cm/s, where 0.02 falls at 7.5 and 8)
 lift_forward_gain: 0.01       # maxFootHeight = base + 0.01 |forward| + 0.02 |left| (forward/left per cycle, paper)
 lift_left_gain: 0.02
 stride_uses_measured_period: false # true: stride = speed x (running mean of the FSR step periods), see walk2014.py; false: speed x T (Walk2014)
