@@ -13,14 +13,13 @@ from geometry_msgs.msg import Twist, WrenchStamped
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool
 
-from nao_gait_nodes.batch import run_scenario
 from nao_gait_nodes.gait_api import Plan, Reference
 from nao_gait_nodes.trajectory_codec import (plan_to_msg, predicted_to_msg, references_to_msg,
                                              stabilizer_state_to_msg, time_msg)
 from nao_sim_bridge import contract
 from nao_sim_bridge.ros_util import msg_class, qos_profile
 from ros_probe import RosProbe
-from test_graph_walk import STAMP_STEPS, log_file, start_walk_graph
+from test_graph_walk import STAMP_STEPS, assert_com_equals_batch, log_file, start_walk_graph
 
 FAR_S = 1000.0          # a stamp far in the future [s]
 NAN, INF = math.nan, math.inf
@@ -239,10 +238,5 @@ def test_malformed_flood_changes_nothing(ros_domain, procs, tmp_path):
              np.array([m.point.x, m.point.y, m.point.z]) for m in probe.messages["/ground_truth/com"]}
     finally:
         probe.close()
-    log = run_scenario({"command": list(command), "duration_s": duration, "push": None},
-                       {"gait": gait, "log_every_n": 1})
-    b = {round(t / 0.0005): c for t, c in zip(log.t, log.com)}
-    common = sorted(set(g) & set(b))
-    assert len(common) >= 0.95 * duration / 0.005, f"only {len(common)} common samples"
-    diff = max(float(np.abs(g[k] - b[k]).max()) for k in common)
-    assert diff == 0.0, f"the fuzzed walk's CoM differs from the clean walk by up to {diff:.3e} m"
+    # the clean walk: test_graph_walk shows the batch run equals the unfuzzed graph walk bit for bit
+    assert_com_equals_batch(g, gait, command, duration, None, "the fuzzed walk's CoM and the clean walk's")

@@ -59,13 +59,20 @@ def test_lockstep_graph_equals_batch_bit_for_bit(gait, ros_domain, procs, tmp_pa
     command, duration = (0.1, 0.0, 0.0), 1.0
     push = {"t_s": 0.6, "body": "torso", "force_N": [3.0, 1.0, 0.0], "duration_s": 0.1}
     g = graph_com(procs, tmp_path, gait, command, duration, push)
+    assert_com_equals_batch(g, gait, command, duration, push, "graph and batch CoM")
+
+
+def assert_com_equals_batch(g: dict, gait: str, command, duration: float, push, what: str) -> None:
+    """``g`` (physics step -> CoM of a graph run's /ground_truth/com) equals the batch run of the
+    same scenario bit for bit on at least 95 % of the 5 ms samples, and the robot moved (else the
+    comparison would be vacuous)."""
     log = run_scenario({"command": list(command), "duration_s": duration, "push": push},
                        {"gait": gait, "log_every_n": 1})
     b = {round(t / 0.0005): c for t, c in zip(log.t, log.com)}
     common = sorted(set(g) & set(b))
     assert len(common) >= 0.95 * duration / 0.005, f"only {len(common)} common samples"
     diff = max(float(np.abs(g[k] - b[k]).max()) for k in common)
-    assert diff == 0.0, f"graph and batch CoM differ by up to {diff:.3e} m"
+    assert diff == 0.0, f"{what} differ by up to {diff:.3e} m"
     moved = b[common[-1]][0] - b[common[0]][0]
     assert abs(moved) > 1e-3, "the robot did not move: the comparison would be vacuous"
 
