@@ -141,6 +141,24 @@ def stamp_clock(msg) -> float:
     return msg.clock.sec + msg.clock.nanosec * 1e-9
 
 
+def play_5ms_tier(probe: RosProbe, on_sample) -> None:
+    """The probe plays the 5 ms tier: it announces its /gait/reference publisher, then answers every
+    /joint_states_5ms sample (after ``on_sample(t_s, msg)``) with a zero reference for that time."""
+    from nao_sim_bridge.ros_util import qos_profile
+
+    def answer(msg):
+        t = stamp_s(msg)
+        on_sample(t, msg)
+        ref = Reference(t_s=t, com=np.zeros(3), com_vel=np.zeros(3), zmp=np.zeros(2),
+                        l_sole=np.zeros(4), r_sole=np.zeros(4), support=0.0)
+        probe.publish("/gait/reference", references_to_msg([ref], t))
+
+    t = contract.topic("/joint_states_5ms")
+    probe.node.create_subscription(JointState, t.name, answer, qos_profile(t.qos))
+    probe.publish("/gait/reference", references_to_msg(    # announce the tier's publisher
+        [Reference(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(4), np.zeros(4), 0.0)], -1.0))
+
+
 def _lockstep_run(duration_s: float, procs) -> tuple:
     """The probe plays the 5 ms tier: it answers every /joint_states_5ms sample."""
     bridge = procs.start(bridge_args(mode="lockstep", lockstep_wait_topic="/gait/reference",
@@ -148,19 +166,8 @@ def _lockstep_run(duration_s: float, procs) -> tuple:
     probe = RosProbe()
     samples = []
 
-    def answer(msg):
-        t = stamp_s(msg)
-        samples.append((t, np.array(msg.position), np.array(msg.velocity)))
-        ref = Reference(t_s=t, com=np.zeros(3), com_vel=np.zeros(3), zmp=np.zeros(2),
-                        l_sole=np.zeros(4), r_sole=np.zeros(4), support=0.0)
-        probe.publish("/gait/reference", references_to_msg([ref], t))
-
     try:
-        t = contract.topic("/joint_states_5ms")
-        from nao_sim_bridge.ros_util import qos_profile
-        probe.node.create_subscription(JointState, t.name, answer, qos_profile(t.qos))
-        probe.publish("/gait/reference", references_to_msg(    # announce the tier's publisher
-            [Reference(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(4), np.zeros(4), 0.0)], -1.0))
+        play_5ms_tier(probe, lambda t, msg: samples.append((t, np.array(msg.position), np.array(msg.velocity))))
         ok = probe.spin_until(lambda: bridge.poll() is not None, 120)
         assert ok, "lockstep run did not finish"
         out = bridge.stdout.read()
@@ -216,19 +223,8 @@ def test_reset_in_lockstep_restarts_the_cycles_and_the_run_goes_on(ros_domain, p
     probe = RosProbe()
     stamps = []
 
-    def answer(msg):
-        t = stamp_s(msg)
-        stamps.append(t)
-        r = Reference(t_s=t, com=np.zeros(3), com_vel=np.zeros(3), zmp=np.zeros(2),
-                      l_sole=np.zeros(4), r_sole=np.zeros(4), support=0.0)
-        probe.publish("/gait/reference", references_to_msg([r], t))
-
     try:
-        from nao_sim_bridge.ros_util import qos_profile
-        t = contract.topic("/joint_states_5ms")
-        probe.node.create_subscription(JointState, t.name, answer, qos_profile(t.qos))
-        probe.publish("/gait/reference", references_to_msg(
-            [Reference(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(4), np.zeros(4), 0.0)], -1.0))
+        play_5ms_tier(probe, lambda t, msg: stamps.append(t))
         assert probe.spin_until(lambda: stamps and stamps[-1] >= 0.1, 60)
         res = probe.call(Trigger, "/sim/reset", Trigger.Request())
         assert res.success, res.message
