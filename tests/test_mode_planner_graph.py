@@ -20,6 +20,11 @@ def test_mode_planner_node_in_lockstep_graph(ros_domain, procs, tmp_path):
         probe.subscribe("/planner/mode", depth=500)
         procs.start(["ros2", "run", "nao_gait_nodes", "state_manager"], stdout=log_file(tmp_path, "sm"))
         procs.start(["ros2", "run", "mode_planner_node", "mode_planner"], stdout=log_file(tmp_path, "mp"))
+        # /planner/mode is volatile and the bridge waits only for /ground_truth/com's reader: let
+        # the probe see the planner's publisher before the (short) run starts, or it may miss it all
+        assert probe.spin_until(lambda: probe.node.count_publishers("/planner/mode") > 0, 60), \
+            "the mode planner never announced /planner/mode"
+        probe.spin_for(0.5)
         bridge = procs.start(["ros2", "run", "nao_sim_bridge", "bridge", "--ros-args", "-p", "mode:=lockstep",
                               "-p", "lockstep_wait_topic:=/gait/reference",
                               "-p", "controller:=nao_gait_nodes.stabilizer:Stabilizer",
