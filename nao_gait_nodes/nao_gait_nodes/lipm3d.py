@@ -420,6 +420,8 @@ class Lipm3dGait:
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "min_step_duration_s",
                   "max_step_duration_s", "foot_spacing_m", "eps_s", "max_iterations", "horizon_s",
                   "plan_dt_s", "plan_period_s", "stop_settle_s", "stop_stance_tolerance_m")
+        if c["lateral_stride_period"] not in ("nominal", "measured"):
+            raise ValueError(f"lateral_stride_period must be nominal or measured, got {c['lateral_stride_period']!r}")
         if c["closed_loop_source"] not in ("sensors", "predicted", "none"):
             raise ValueError(f"closed_loop_source must be sensors, predicted or none, got {c['closed_loop_source']!r}")
         if not 0.0 <= c["closed_loop_gain"] <= 1.0:
@@ -433,6 +435,7 @@ class Lipm3dGait:
         self._estimator: Optional[Callable] = None
         self._bias = np.zeros(4)
         self._bias_t: Optional[float] = None
+        self._durations: List[float] = []
         self.last_phases: List[Phase] = []
 
     # -- interface -----------------------------------------------------------
@@ -458,6 +461,7 @@ class Lipm3dGait:
         self._cmd = np.zeros(3)
         self._bias = np.zeros(4)
         self._bias_t = None
+        self._durations = []     # the last two completed single-support durations [s]
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         self._cmd = clamp_command(self.cfg, vx, vy, wz)
@@ -479,6 +483,7 @@ class Lipm3dGait:
                 return self._standing_plan(t_s)
             self._settle = None
             self._bias, self._bias_t = np.zeros(4), None       # a new walk: no tracking bias known yet
+            self._durations = []
             self._phase = self._start_phase(t_s)
         ph = self._phase
         # hand-overs that are due
@@ -486,6 +491,8 @@ class Lipm3dGait:
         while t_s >= ph.t1 and guard < 20:
             if self._stops_at_handover(ph):
                 return self._standing_plan(t_s)
+            if not getattr(ph, "start", False):
+                self._durations = (self._durations + [float(ph.t1 - ph.swing_t0)])[-2:]
             ph = self._next_phase(ph)
             guard += 1
         self._phase = ph
@@ -602,7 +609,12 @@ class Lipm3dGait:
         swing_side = -ph.side
         lat = swing_side * c["foot_spacing_m"]
         if not first and vy != 0 and np.sign(vy) == swing_side:
-            lat += float(np.clip(2.0 * vy * T, -c["max_step_y_m"], c["max_step_y_m"]))
+            # sideward stride per cycle = vy x the cycle's duration: 2 T (nominal), or the two last
+            # single supports as Algorithm 1 and the closed loop timed them (lateral_stride_period)
+            cycle = 2.0 * T
+            if c["lateral_stride_period"] == "measured" and len(self._durations) == 2:
+                cycle = float(sum(self._durations))
+            lat += float(np.clip(vy * cycle, -c["max_step_y_m"], c["max_step_y_m"]))
         dyaw = 0.0 if first else float(wz * T * (1.0 if np.sign(wz) == swing_side or wz == 0 else 0.0) * 2.0)
         R = _rot(ph.yaw)
         xy = ph.foot[:2] + R @ np.array([0.0, lat])

@@ -213,26 +213,37 @@ class W14Phase:
     yaw1: float            # swing sole yaw at the end
     lift_m: float
     z_ground: float
-    com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base [m]
+    com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base at the end of the step [m]
+    com_offset_x0: Optional[float] = None   # ... at its start (None: the same); moved over on the smooth profile
+    overrun: float = 0.0        # late switch: the body keeps its forward speed for up to this fraction of T
 
     def base(self, t):
-        """Body base (x, y) world, without the sway."""
-        phi = np.clip((np.asarray(t, dtype=float) - self.t0) / self.T, 0.0, 1.0)
-        lin, smo = phi, smooth_step(phi)
+        """Body base (x, y) world, without the sway. Past T (the FSR switch is late) the forward
+        profile goes on at its speed for up to ``overrun`` · T (both feet down), then holds."""
+        phi_raw = (np.asarray(t, dtype=float) - self.t0) / self.T
+        phi = np.clip(phi_raw, 0.0, 1.0)
+        lin, smo = np.clip(phi_raw, 0.0, 1.0 + self.overrun), smooth_step(phi)
         rel = np.stack([self.rel_s0[0] + (self.rel_s1[0] - self.rel_s0[0]) * lin,
                         self.rel_s0[1] + (self.rel_s1[1] - self.rel_s0[1]) * smo], axis=-1)
         return self.support[:2] - rel @ _rot(self.support[3]).T
 
     def com_xy(self, t):
         """Body (CoM) = base + the forward CoM offset (support frame axes); no imposed lateral sway."""
-        return self.base(t) + _rot(self.support[3]) @ np.array([self.com_offset_x, 0.0])
+        off = self.com_offset_x
+        if self.com_offset_x0 is not None and self.com_offset_x0 != off:
+            phi = np.clip((np.asarray(t, dtype=float) - self.t0) / self.T, 0.0, 1.0)
+            off = self.com_offset_x0 + (off - self.com_offset_x0) * smooth_step(phi)
+        off = np.asarray(off, dtype=float)
+        ax = _rot(self.support[3])[:, 0]
+        return self.base(t) + (off[..., None] * ax if off.ndim else off * ax)
 
     def swing(self, t):
         t = np.asarray(t, dtype=float)
         phi = np.clip((t - self.t0) / self.T, 0.0, 1.0)
         smo = smooth_step(phi)[..., None]
         rel = self.rel_w0 + (self.rel_w1 - self.rel_w0) * smo
-        xy = self.base(t) + rel @ _rot(self.support[3]).T
+        # landed (phi = 1): the swing sole stays where it touched down while the body moves on
+        xy = self.base(np.minimum(t, self.t0 + self.T)) + rel @ _rot(self.support[3]).T
         yaw = self.swing0[3] + _wrap(self.yaw1 - self.swing0[3]) * smo[..., 0]
         z = self.z_ground + (self.swing0[2] - self.z_ground) * (1 - smo[..., 0]) + self.lift_m * lift_profile(phi)
         return np.column_stack([xy, z, yaw]) if xy.ndim > 1 else np.array([xy[0], xy[1], z, yaw])
@@ -253,6 +264,8 @@ class Walk2014Gait:
                   "switch_timeout_fraction", "min_step_period_s", "max_step_period_s")
         if c["min_step_period_s"] > c["max_step_period_s"]:
             raise ValueError("need min_step_period_s <= max_step_period_s")
+        if not (math.isfinite(c["late_switch_overrun_fraction"]) and c["late_switch_overrun_fraction"] >= 0):
+            raise ValueError(f"late_switch_overrun_fraction must be >= 0, got {c['late_switch_overrun_fraction']!r}")
         if not 0 <= c["switch_min_fraction"] < c["switch_timeout_fraction"]:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
@@ -433,7 +446,13 @@ class Walk2014Gait:
         return W14Phase(side=side, t0=t_sw, T=T, support=new_support, swing0=new_swing0,
                         rel_s0=rel_s0, rel_w0=rel_w0, rel_s1=rel_s1, rel_w1=rel_w1,
                         yaw1=_wrap(new_support[3] + turn), lift_m=lift,
-                        z_ground=float(new_support[2]), com_offset_x=self.cfg["com_offset_x_m"])
+                        z_ground=float(new_support[2]), com_offset_x=self._com_offset(vx),
+                        com_offset_x0=ph.com_offset_x, overrun=float(c["late_switch_overrun_fraction"]))
+
+    def _com_offset(self, vx: float) -> float:
+        """COM_OFFSET [m] for a step of forward speed vx: com_offset_x_m + com_offset_forward_gain_s · max(vx, 0)."""
+        c = self.cfg
+        return float(c["com_offset_x_m"] + c["com_offset_forward_gain_s"] * max(float(vx), 0.0))
 
     def _stops_at_switch(self, ph: W14Phase, t_s: float) -> bool:
         """Stop on a zero command (Walk2014 STOPPING -> STANDING): at a support switch where the

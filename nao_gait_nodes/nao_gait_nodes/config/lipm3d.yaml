@@ -21,9 +21,16 @@ max_speed_back_mps: 0.15     # max backward speed (B-Human 150 mm/s)
 max_speed_y_mps: 0.15        # max sideward speed
 max_turn_radps: 1.0          # max turn rate
 speed_change_per_step_mps: 0.05   # acceleration limit: change of the aimed sagittal speed per step
-max_step_x_m: 0.10           # clamp of the sagittal foot placement (per step, forward)
+max_step_x_m: 0.13           # ASSUMPTION: clamp of the sagittal foot placement (per step, forward), from the leg reach:
+                             # at h = 0.26 m the hip is ~0.178 m above the ankle, and a 0.13 m step (feet at +-6.5 cm
+                             # from the hip) needs 0.190 m of the 0.203 m thigh + tibia. It was 0.10: at 0.325 m/s the
+                             # steady step (v x the ~0.29 s the closed loop makes of each step) is 0.094 m, the
+                             # dead-beat placement hit the clamp at 1.9 s, could not take the speed error back, and
+                             # the pendulum ran away (plan 1.7 m/s at the hand-over, fell at 2.95 s)
 max_step_back_m: 0.05        # clamp of the sagittal foot placement (per step, backward)
 max_step_y_m: 0.06           # max lateral stride of the leading foot per step
+lateral_stride_period: nominal  # sideward stride = vy x the cycle: nominal = 2 T (step_duration_s); measured = the
+                             # last two single supports as timed (Algorithm 1 + closed loop; they run longer than T)
 foot_lift_m: 0.025           # apex of the swing foot (B-Human baseFootLift 13 mm; 25 mm here: the servos lag and a lower foot scuffs)
 swing_freeze_fraction: 0.7   # after this fraction of the swing the foot target is no longer re-planned
 closed_loop_gain: 0.1        # 0 = open loop, 1 = the measured CoM state replaces the planned one at each plan

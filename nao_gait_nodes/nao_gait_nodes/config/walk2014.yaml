@@ -9,6 +9,12 @@ period_left_gain_s: 0.1       # T = T_base + 0.1 |left| / max_left: longer steps
 min_step_period_s: 0.2        # ASSUMPTION: nominal T clipped to [0.2, 0.5] s (0.2 = the thesis's fastest step; 0.5 = twice the base)
 max_step_period_s: 0.5
 com_offset_x_m: 0.01          # COM_OFFSET: CoM kept 1 cm ahead of the body base / ankles (paper; B-Human torsoOffset 12 mm)
+com_offset_forward_gain_s: 0.06  # ASSUMPTION (measured; rUNSWift: 0): COM_OFFSET grows by this times the forward
+                              # step speed [m per m/s]: 0.030 m at 0.3277 m/s, over the sole centre (2.3 cm ahead of the
+                              # ankle), against the backward pitch of fast steps. Batch 20 s at 0.3277 m/s with the
+                              # overrun below: gain 0 fell at 7.0 s, 0.03 at 11.7 s, 0.05 and 0.06 walk 20 s, 0.07 fell
+                              # at 15.9 s, 0.08 at 15.4 s (a narrow window); a constant COM_OFFSET of 0.025 walks it but
+                              # makes 10.43 cm/s sideward fall at 3.8 s; 0.05 fails the 0.15 m/s start (heading 16.7 deg)
 foot_spacing_m: 0.10          # lateral distance of the sole centres (NAO hip spacing 100 mm)
 max_speed_x_mps: 0.35         # max forward speed (paper: 0.3 m/s; raised so the thesis's 32.77 cm/s is not clamped)
 max_speed_back_mps: 0.15
@@ -24,6 +30,12 @@ lift_forward_gain: 0.01       # maxFootHeight = base + 0.01 |forward| + 0.02 |le
 lift_left_gain: 0.02
 stride_uses_measured_period: false # true: stride = speed x (running mean of the FSR step periods), see walk2014.py; false: speed x T (Walk2014)
 period_average_weight: 0.3    # weight of the newest period in that running mean
+late_switch_overrun_fraction: 0.5  # ASSUMPTION (measured; rUNSWift: 0, its linearStep ends at T): when the FSR switch
+                              # comes after T (here most steps: median 0.26-0.31 s against T = 0.23 s), the body keeps
+                              # its forward speed past T for up to this fraction of T, both feet down, instead of
+                              # stopping over the support foot and restarting at full speed after the switch (that
+                              # speed step tips the new support foot onto its heel, where it pivots in yaw; 0.3277 m/s
+                              # fell at 4.6 s). 0.3 fell at 11.5 s, 1.0 walks 20 s (batch, with COM_OFFSET 0.02)
 # FSR logic control (support switch), decided on the 5 ms FSR stream (RobotState.fsr_history)
 switch_min_fraction: 0.5      # no switch before T/2 (rUNSWift: "driven by the ZMP switching sign, but must be > T/2")
 switch_timeout_fraction: 3.0  # forced switch after 3 T (rUNSWift: "if > 3*T we switch to try to revive")
