@@ -29,8 +29,10 @@ max_step_x_m: 0.13           # ASSUMPTION: clamp of the sagittal foot placement 
                              # the pendulum ran away (plan 1.7 m/s at the hand-over, fell at 2.95 s)
 max_step_back_m: 0.05        # clamp of the sagittal foot placement (per step, backward)
 max_step_y_m: 0.06           # max lateral stride of the leading foot per step
-lateral_stride_period: nominal  # sideward stride = vy x the cycle: nominal = 2 T (step_duration_s); measured = the
-                             # last two single supports as timed (Algorithm 1 + closed loop; they run longer than T)
+lateral_stride_period: measured  # sideward stride = vy x the cycle's duration. nominal: 2 T (step_duration_s);
+                             # measured: the last two single supports as Algorithm 1 and the closed loop timed them
+                             # (Graf & Roefer command speeds; their steps last what Algorithm 1 gives). Measured (batch,
+                             # 20 s at 0.0992 m/s): the steps run 0.26-0.32 s, so nominal gave 9.27 cm/s, measured 10.50
 foot_lift_m: 0.025           # apex of the swing foot (B-Human baseFootLift 13 mm; 25 mm here: the servos lag and a lower foot scuffs)
 swing_freeze_fraction: 0.7   # after this fraction of the swing the foot target is no longer re-planned
 closed_loop_gain: 0.1        # 0 = open loop, 1 = the measured CoM state replaces the planned one at each plan
