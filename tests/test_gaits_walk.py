@@ -71,9 +71,8 @@ def test_lipm_swing_offset_at_step_duration_0_2s():
 # Commanded at the thesis's forward speeds from standing at t = 0 (issue 8, part B), 8 s of the
 # 20 s run: 3D-LIPM fell at 2.95 s (its 0.10 m step clamp stopped the dead-beat placement and the
 # pendulum ran away), Walk2014 at 4.6 s (the new support foot tipped onto its heel at every late
-# FSR switch and pivoted in yaw). Minimum speeds: 3D-LIPM the thesis's 32.50 cm/s; Walk2014 (which does
-# not reach its 32.77) what it walks (batch 20 s: 34.4 and
-# 27.8 cm/s) less a margin for the shorter window, which includes the ramp-up.
+# FSR switch and pivoted in yaw). Minimum speeds: 3D-LIPM the thesis's 32.50 cm/s; Walk2014 does not
+# reach its 32.77 (batch 20 s: 27.8 cm/s), so what it walks less a margin for the ramp-up.
 THESIS_FORWARD = {"lipm3d": (0.325, 0.325), "walk2014": (0.3277, 0.25)}
 
 

@@ -76,6 +76,16 @@ which the pendulum itself makes instantly). The landing targets come from the
 command (lateral and turning strides on the steps of the leading foot, as in
 footsteps.py) with the sagittal placement of :func:`sagittal_origin`; the
 step timing is Algorithm 1's, so the fixed-timing FootstepPlanner is not used.
+The sideward stride is vy times the cycle (``lateral_stride_period``: the two
+last single supports as timed, or 2 T); the sagittal placement is clamped to
+``max_step_x_m``, and a clamped placement cannot take a speed error back (the
+pendulum then runs away: 0.325 m/s with 0.10 m, issue 8 part B).
+
+The observer re-times every step through Algorithm 1, so the step lasts what
+the observed lateral state gives, not ``step_duration_s``: on the simulated NAO
+the observed CoM swings wider than the model (9.1 against 6.8 mm at T = 0.2 s)
+and the steps run 0.24 s for T = 0.2 s (0.29 s for 0.25 s); with
+``closed_loop_gain`` 0 they last T.
 """
 from __future__ import annotations
 

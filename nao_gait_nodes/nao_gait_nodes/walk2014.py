@@ -36,7 +36,19 @@ execute it:
   ``switch_timeout_fraction``·T ("if > 3T we switch to try to revive").
 * step period rules: nominal T = BASE_WALK_PERIOD + gain·|left|/max_left,
   clipped to [min_step_period_s, max_step_period_s]; the FSR ends each step
-  inside [switch_min_fraction·T, switch_timeout_fraction·T].
+  inside [switch_min_fraction·T, switch_timeout_fraction·T]. So T shapes the
+  profiles but does not set the step period: the weight shift does (on the
+  simulated NAO the steps last ~0.24 s for T = 0.15, 0.2 and 0.23 s; the 0.2 s
+  step of the thesis's sway run cannot be imposed by this rule).
+* late switch (``late_switch_overrun_fraction``, not in rUNSWift): rUNSWift's
+  profiles end at T (linearStep clips at 1), so when the FSR switch comes later
+  the body stops over the support foot and restarts at full speed after the
+  switch. Here the forward profile may run on at its speed for up to that
+  fraction of T (both feet down, the landed swing sole fixed). The speed step
+  tipped the new support foot onto its heel, where on one corner contact it
+  pivoted in yaw (the 0.3277 m/s fall, issue 8 part B).
+* COM_OFFSET grows with the forward step speed (``com_offset_forward_gain_s``,
+  not in rUNSWift; it changes over each step on the smooth profile).
 * pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
   (:class:`FirstOrderFilter`, exact zero-order-hold discretisation by default,
   Tustin on request).
