@@ -138,6 +138,16 @@ def test_zmp_preview_walks_sideward_20s():
     assert 0.035 <= s["speed_mps"] <= 0.065      # commanded 0.05 m/s
 
 
+def test_zmp_preview_walks_the_thesis_forward_speed():
+    """Commanded at the thesis's 25.73 cm/s at t = 0 (DS6 servos, smooth-trapezoid swing): no fall
+    in 8 s and at least 90 % of the command over the steady window (the quintic swing fell at 4.0 s)."""
+    log, s = _walk((0.2573, 0.0, 0.0), duration=8.0)
+    assert log.fallen is None, f"fell at {log.fallen} s"
+    assert log.sim_s >= 7.99
+    assert s["speed_mps"] >= 0.9 * 0.2573
+    assert s["drift_cm_per_m"] <= 2.0
+
+
 def test_push_changes_the_com_velocity_by_impulse_over_mass():
     """A short push at the torso: right after it, the CoM velocity differs from the unpushed
     run by about J / m (momentum balance; the controller has had no time to react)."""

@@ -66,6 +66,33 @@ def test_swing_pose_endpoints_apex_and_smoothness():
     np.testing.assert_allclose(v0, 0.0, atol=1e-3)
 
 
+def test_smooth_trapezoid_swing_profile():
+    """The smooth-trapezoid blend: 0 -> 1, zero speed and acceleration at both ends, monotonic,
+    cruise speed 1/(1 - ramp) of the mean (below the quintic's 1.875), and swing_pose uses it."""
+    from nao_gait_nodes.footsteps import smooth01, smooth_trapezoid01
+    s = np.linspace(0.0, 1.0, 20001)
+    for ramp in (0.1, 0.25, 0.5):
+        x = smooth_trapezoid01(s, ramp)
+        v = np.gradient(x, s)
+        a = np.gradient(v, s)
+        assert x[0] == 0.0 and x[-1] == pytest.approx(1.0, abs=1e-12)
+        assert np.all(np.diff(x) >= 0.0)
+        assert v.max() == pytest.approx(1.0 / (1.0 - ramp), rel=1e-4)
+        assert abs(v[0]) < 1e-3 and abs(v[-1]) < 1e-3
+        assert abs(a[1]) < 0.05 * abs(a).max() and abs(a[-2]) < 0.05 * abs(a).max()
+    assert np.gradient(smooth01(s), s).max() == pytest.approx(1.875, rel=1e-4)
+    a = np.array([0.0, 0.05, 0.0, 0.0])
+    b = np.array([0.1, 0.05, 0.0, 0.2])
+    np.testing.assert_allclose(swing_pose(a, b, 0.3, 0.02, "smooth_trapezoid", 0.25)[0],
+                               0.1 * smooth_trapezoid01(0.3, 0.25))
+    with pytest.raises(ValueError):
+        swing_pose(a, b, 0.3, 0.02, "no_such_profile")
+    with pytest.raises(ValueError):
+        smooth_trapezoid01(0.3, 0.6)
+    with pytest.raises(ValueError):
+        FootstepPlanner({"swing_profile": "linear"})
+
+
 def test_feet_and_zmp_reference():
     fp = make((0.1, 0.0, 0.0))
     s = fp.steps_until(2.0)[3]

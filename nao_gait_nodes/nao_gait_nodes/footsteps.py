@@ -77,14 +77,46 @@ def smooth01(s):
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def swing_pose(p_from: np.ndarray, p_to: np.ndarray, phase: float, height_m: float) -> np.ndarray:
+def smooth_trapezoid01(s, ramp: float):
+    """0 -> 1 with a smooth trapezoidal speed profile: the speed rises as (1 - cos) over the first
+    ``ramp`` of the phase, stays constant, and falls symmetrically over the last ``ramp``
+    (zero velocity and acceleration at both ends, ``0 < ramp <= 0.5``).
+
+    Peak speed 1/(1 - ramp) of the mean (the quintic's is 1.875): for a servo on a DC motor's
+    torque-speed line tau(w) = tau_s (1 - w/w_0) the acceleration is asked for at low speed, where
+    the torque is there, and the cruise speed is lower, where the quintic's peak leaves the motor
+    almost no torque (issue 8, i8a)."""
+    if not (0.0 < ramp <= 0.5):
+        raise ValueError(f"swing_ramp_fraction must be in (0, 0.5], got {ramp}")
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    a = ramp
+    v = 1.0 / (1.0 - a)                      # cruise speed (mean speed 1)
+    # position during the up-ramp: v * (u - a/pi * sin(pi u / a)) / 2, u in [0, a]
+    def up(u):
+        return 0.5 * v * (u - a / np.pi * np.sin(np.pi * u / a))
+    x_a = up(a)                              # = v a / 2
+    out = np.where(s < a, up(s), np.where(s > 1.0 - a, 1.0 - up(1.0 - s), x_a + v * (s - a)))
+    return out if out.ndim else float(out)
+
+
+SWING_PROFILES = ("quintic", "smooth_trapezoid")
+
+
+def swing_pose(p_from: np.ndarray, p_to: np.ndarray, phase: float, height_m: float,
+               profile: str = "quintic", ramp: float = 0.25) -> np.ndarray:
     """Swing-foot pose (x, y, z, yaw) at ``phase`` in [0, 1] of single support.
 
-    x, y, yaw: quintic blend; z: ``p_from.z + height * (1 - cos 2 pi phase)/2`` (apex at 0.5,
-    zero vertical velocity at lift-off and touch-down) plus the blend of the end heights.
+    x, y, yaw: ``profile`` blend (``quintic``: :func:`smooth01`; ``smooth_trapezoid``:
+    :func:`smooth_trapezoid01` with ``ramp``); z: ``p_from.z + height * (1 - cos 2 pi phase)/2``
+    (apex at 0.5, zero vertical velocity at lift-off and touch-down) plus the blend of the end heights.
     """
     phase = float(np.clip(phase, 0.0, 1.0))
-    s = smooth01(phase)
+    if profile == "quintic":
+        s = smooth01(phase)
+    elif profile == "smooth_trapezoid":
+        s = smooth_trapezoid01(phase, ramp)
+    else:
+        raise ValueError(f"swing profile must be one of {SWING_PROFILES}, got {profile!r}")
     out = p_from + s * (p_to - p_from)
     dyaw = np.arctan2(np.sin(p_to[3] - p_from[3]), np.cos(p_to[3] - p_from[3]))
     out[3] = p_from[3] + s * dyaw
@@ -124,6 +156,12 @@ class FootstepPlanner:
         self.T_ds = self.r_ds * self.T
         self.half_spacing = 0.5 * float(c["foot_spacing_y_m"])
         self.height = float(c["swing_height_m"])
+        self.profile = str(c["swing_profile"])
+        self.ramp = float(c["swing_ramp_fraction"])
+        if self.profile not in SWING_PROFILES:
+            raise ValueError(f"swing_profile must be one of {SWING_PROFILES}, got {self.profile!r}")
+        if self.profile == "smooth_trapezoid":
+            smooth_trapezoid01(0.5, self.ramp)          # checks the ramp fraction
         self._cmd = np.zeros(3)
         self._steps: List[Step] = []
         self._l0 = self._r0 = None
@@ -261,7 +299,7 @@ class FootstepPlanner:
             swing_p, support = s.from_pose.copy(), 0
         else:
             phase = (t - s.t_lift) / max(s.t_end - s.t_lift, 1e-12)
-            swing_p, support = swing_pose(s.from_pose, s.to_pose, phase, self.height), s.support
+            swing_p, support = swing_pose(s.from_pose, s.to_pose, phase, self.height, self.profile, self.ramp), s.support
         if s.swing == LEFT:
             return swing_p, s.support_pose.copy(), support
         return s.support_pose.copy(), swing_p, support

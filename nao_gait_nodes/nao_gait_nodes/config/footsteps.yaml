@@ -9,6 +9,16 @@ start_delay_s: 0.3             # standing time after reset before the first step
 foot_spacing_y_m: 0.10         # lateral distance between the sole centres when standing [m] (= 2 * HipOffsetY)
 swing_height_m: 0.02           # swing-foot apex above the ground [m] (NAO walks lift 1-2 cm; 1.5 cm scuffs
                                # the toe when the torso pitches, 2.5 cm fell at 19.8 s in the 20 s forward run)
+# Horizontal swing-foot blend (x, y, yaw over single support): quintic (minimum jerk, peak speed
+# 1.875 x the mean) or smooth_trapezoid (peak 1/(1 - swing_ramp_fraction) x the mean, the speed
+# rising and falling as (1 - cos); footsteps.smooth_trapezoid01). Measured (issue 8, i8a; batch,
+# 20 s, command 0.2573 m/s at t = 0, DS6 servos): quintic falls at 4.01 s -- the swing hip pitch and
+# knee reach the no-load speed w_0, where the DC motor line leaves them no torque, the swing foot
+# lags and lands short and tilted -- smooth_trapezoid walks 20 s at 25.27 cm/s.
+swing_profile: smooth_trapezoid
+# ASSUMPTION (no source gives one): 0.25 = a quarter of single support to speed up, a quarter to
+# slow down (peak 1.33 x the mean). Measured at 0.2573 m/s: 0.2 walks 24.19, 0.25 25.27, 0.3 25.26 cm/s.
+swing_ramp_fraction: 0.25
 # Command limits (clamped, per second) and per-step limits.
 max_vx_mps: 0.30               # Walk2014 max 0.3 m/s (DESIGN §8)
 max_vy_mps: 0.15
