@@ -15,7 +15,8 @@ Timing of step k, starting at ``t_start``, duration T:
   ZMP reference moves linearly from the previous support point to the new
   support foot;
 * single support ``[t_lift, t_end)``: the swing foot follows
-  :func:`swing_pose` (quintic in x, y, yaw; ``(1-cos)/2`` height bump).
+  :func:`swing_pose` (x, y, yaw blended by ``swing_profile``: the smooth trapezoid by default,
+  or the quintic; ``(1-cos)/2`` height bump).
 
 Usage::
 
