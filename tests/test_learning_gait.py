@@ -16,7 +16,7 @@ def test_layout_of_known_angles_reproduces_the_pattern():
     it is within 2 mm of the ground, dropping the pattern's last horizontal travel below that
     height), the torso advancing 0.3 m."""
     kin = LegKinematics()
-    t, com, ls, rs = sk._walk_pattern(0.1, 0.0, 10, 0.8, 0.005)
+    t, com, ls, rs = sk._walk_pattern(0.1, 0.0, 10, 0.8, 0.005, sk.learning_config()["skeleton"]["pattern_footsteps"])
     _, q, _ = sk.demo_angles("straight")
     cfg = sk.learning_config()["gait"]
     lay = joints_to_layout(q, 0.005, kin, cfg, L0, R0)

@@ -34,6 +34,11 @@ skeleton:
   straight: {vx_mps: 0.1, vy_mps: 0.0, steps: 10}      # 10 straight steps (thesis scenario)
   sideward: {vx_mps: 0.0, vy_mps: 0.05, steps: 20}     # 20 sideward steps (thesis scenario)
   settle_s: 0.8                 # after the last step: the CoM moves over the feet's midpoint and rests
+  # footsteps.yaml overrides for that ZMP preview pattern: the demonstrations are this package's
+  # data set (the learned primitives, PoWER's weights and results/learning were made from them), so
+  # they keep the quintic swing-foot profile they were generated with when ZMP preview's own default
+  # became the smooth trapezoid (issue 8, i8a).
+  pattern_footsteps: {swing_profile: quintic}
   kick:                         # ASSUMPTION: a short right-foot kick standing on the left foot
     # (single support kept to 0.65 s: quasi-static 1.55 s on one leg saturated the support hip roll
     # at its 3.35 N m and the robot rolled over, measured)

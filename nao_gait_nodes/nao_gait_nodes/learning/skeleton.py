@@ -52,9 +52,11 @@ def _dummy_state(t: float) -> RobotState:
     return RobotState(t_s=t, joint_pos=z(26), joint_vel=z(26), fsr=z(8), gyro=z(3), accel=z(3), torso_rpy=z(3))
 
 
-def _walk_pattern(vx: float, vy: float, steps: int, settle_s: float, dt: float):
-    """CoM and soles of the ZMP preview gait for ``steps`` steps, then standing (open loop)."""
-    gait = ZmpPreviewGait()
+def _walk_pattern(vx: float, vy: float, steps: int, settle_s: float, dt: float,
+                  footsteps: Optional[dict] = None):
+    """CoM and soles of the ZMP preview gait for ``steps`` steps, then standing (open loop);
+    ``footsteps``: overrides of config/footsteps.yaml (skeleton.pattern_footsteps)."""
+    gait = ZmpPreviewGait({"footsteps": dict(footsteps)} if footsteps else None)
     fs = gait.footsteps.cfg
     T, t0 = float(fs["step_duration_s"]), float(fs["start_delay_s"])
     half = 0.5 * float(fs["foot_spacing_y_m"])
@@ -148,7 +150,7 @@ def demo_angles(kind: str, config: Optional[dict] = None, dt_s: Optional[float] 
     else:
         d = sk[kind]
         t, com, ls, rs = _walk_pattern(float(d["vx_mps"]), float(d["vy_mps"]), int(d["steps"]),
-                                       float(sk["settle_s"]), dt)
+                                       float(sk["settle_s"]), dt, sk["pattern_footsteps"])
     q = np.zeros((len(t), 12))
     torso = np.zeros((len(t), 3))
     rpy = np.zeros(3)
