@@ -15,7 +15,7 @@ from nao_sim_bridge import contract
 VARIANTS = {   # name: (gait_config overrides, stabilizer overrides)
     "default": ({}, {}),
     "quintic": ({"footsteps": {"swing_profile": "quintic"}}, {}),     # the swing profile before issue 8 i8a
-    "no_hip_roll_ff": ({}, {"support_hip_roll_rad": 0.0}),
+    "hip_roll_ff": ({}, {"support_hip_roll_rad": 0.010}),              # README: seen, not adopted
     "handoff": ({"use_virtual_torque": True}, {"virtual_model": "handoff", "virtual_torque_gain": 0.25}),
     "step_0.25s": ({"footsteps": {"step_duration_s": 0.25}}, {}),
     "step_0.35s": ({"footsteps": {"step_duration_s": 0.35}}, {}),
