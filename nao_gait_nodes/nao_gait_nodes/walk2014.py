@@ -273,7 +273,7 @@ class Walk2014Gait:
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "foot_spacing_m", "pressure_omega_c_radps",
                   "fsr_dt_s", "gyro_dt_s", "gyro_omega_c_radps", "horizon_s", "plan_dt_s", "sway_origin_distance_m",
-                  "switch_timeout_fraction", "min_step_period_s", "max_step_period_s")
+                  "switch_timeout_fraction", "min_step_period_s", "max_step_period_s", "period_left_max_mps")
         if c["min_step_period_s"] > c["max_step_period_s"]:
             raise ValueError("need min_step_period_s <= max_step_period_s")
         if not (math.isfinite(c["late_switch_overrun_fraction"]) and c["late_switch_overrun_fraction"] >= 0):
@@ -319,11 +319,11 @@ class Walk2014Gait:
         return self._phase
 
     def period(self, vy: float) -> float:
-        """Nominal step period T = BASE_WALK_PERIOD + gain · |left| / max_left (Walk2014: longer
+        """Nominal step period T = BASE_WALK_PERIOD + gain · |left| / MAX_LEFT (Walk2014: longer
         steps when side-stepping), clipped to [min_step_period_s, max_step_period_s]. The FSR ends
         the step between switch_min_fraction · T and switch_timeout_fraction · T."""
         c = self.cfg
-        T = c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["max_speed_y_mps"]
+        T = c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["period_left_max_mps"]
         return float(np.clip(T, c["min_step_period_s"], c["max_step_period_s"]))
 
     def plan(self, t_s: float, state: RobotState) -> Plan:

@@ -5,7 +5,10 @@
 g_mps2: 9.81
 com_height_m: 0.26            # CoM above the sole in the walking stance (NAO_FACTS §3, CALC)
 step_duration_s: 0.23         # T: BASE_WALK_PERIOD (paper: 0.23-0.25 s; rUNSWift code 0.23)
-period_left_gain_s: 0.1       # T = T_base + 0.1 |left| / max_left: longer steps when side-stepping (paper)
+period_left_gain_s: 0.1       # T = T_base + 0.1 |left| / MAX_LEFT: longer steps when side-stepping (paper)
+period_left_max_mps: 0.2      # MAX_LEFT of that rule (rUNSWift Walk2014Generator: 0.2; it used max_speed_y_mps 0.15
+                              # here, so T was 0.300 s at 10.43 cm/s instead of 0.282 s; that run then fell at 9.72 s,
+                              # with 0.2 it walks 20 s at 8.94 cm/s, batch; the command clamp stays max_speed_y_mps)
 min_step_period_s: 0.2        # ASSUMPTION: nominal T clipped to [0.2, 0.5] s (0.2 = the thesis's fastest step; 0.5 = twice the base)
 max_step_period_s: 0.5
 com_offset_x_m: 0.01          # COM_OFFSET: CoM kept 1 cm ahead of the body base / ankles (paper; B-Human torsoOffset 12 mm)
