@@ -203,8 +203,9 @@ def test_switch_is_decided_on_the_5ms_stream():
 def test_step_period_rules():
     g = Walk2014Gait()
     assert g.period(0.0) == pytest.approx(CFG["step_duration_s"])
-    vmax = CFG["max_speed_y_mps"]
+    vmax = CFG["period_left_max_mps"]                            # rUNSWift's MAX_LEFT (0.2 m/s)
     assert g.period(vmax) == pytest.approx(CFG["step_duration_s"] + CFG["period_left_gain_s"])
+    assert g.period(0.1043) == pytest.approx(CFG["step_duration_s"] + CFG["period_left_gain_s"] * 0.1043 / 0.2)
     g2 = Walk2014Gait({"max_step_period_s": 0.3, "min_step_period_s": 0.25})
     assert g2.period(vmax) == pytest.approx(0.3)                 # clipped to the maximum
     assert g2.period(0.0) == pytest.approx(0.25)                 # and to the minimum
