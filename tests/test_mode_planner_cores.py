@@ -212,3 +212,32 @@ def test_energy_and_weighted_product_eq22_23():
     sel, _ = rank({"walk": (1.0, 0.0), "run": (0.5, 0.0), "hop": (2.0, 0.0)}, ["walk", "run", "hop"], 1, 0.0, 1e-9,
                   current="walk", switch_margin=0.2)
     assert sel == "run"
+
+
+def test_kinematic_dcm_matches_the_simulated_com_relative_to_the_sole():
+    """state_estimation.KinematicDcm (encoders + IMU attitude + gyro through the model) against
+    MuJoCo's own CoM and CoM velocity, relative to the left sole, while a lateral torso push makes
+    the robot roll on its feet (so the torso's orientation and rate matter)."""
+    from nao_gait_nodes.stabilizer import quat_to_rp
+    from nao_sim_bridge.sim import NaoSim
+    from mode_planner_node.state_estimation import KinematicDcm
+    sim = NaoSim()
+    sim.reset("standing")
+    q = sim.keyframe_positions("standing")
+    kd = KinematicDcm()
+    sim.apply_push("torso", np.array([0.0, 20.0, 0.0]), 0.1)
+    worst_c, worst_v, moved = 0.0, 0.0, 0.0
+    for _ in range(8):
+        sim.set_targets(q)
+        sim.step(int(round(0.02 / sim.dt)))
+        f = sim.sensor_frame()
+        roll, pitch = quat_to_rp(f.torso_quat)
+        c, v = kd.relative(f.joint_pos, f.joint_vel, roll, pitch, f.gyro, +1)
+        sole = np.array(sim.sole_pose("left"))[:2]
+        c_true = sim.com()[:2] - sole
+        v_true = sim.com_velocity()[:2]              # the left sole stays on the floor
+        worst_c = max(worst_c, float(np.max(np.abs(c - c_true))))
+        worst_v = max(worst_v, float(np.max(np.abs(v - v_true))))
+        moved = max(moved, float(np.max(np.abs(v_true))))
+    assert moved > 0.1                                  # the push really moved the CoM
+    assert worst_c < 5e-4 and worst_v < 5e-3          # measured: 0.1 mm, 1.4 mm/s

@@ -42,3 +42,25 @@ def test_mode_switch_count():
     from mode_planner_node.experiments import mode_switches
     sw = mode_switches([{"selected": s} for s in ["walk", "run", "hop", "run", "walk"]])
     assert sw == {"mode_changes": 4, "run_hop_switches": 2, "cycles_per_mode": {"hop": 1, "run": 2, "walk": 2}}
+
+
+def test_timing_modification_survives_a_lateral_push_footsteps_only_does_not():
+    """Issue 9: (b) footsteps + timing beats (a) footsteps only. A 2.5 N s lateral torso push late
+    in a right single support while walking 5 cm/s (Section VI-C, Fig. 11): (a) falls, (b) does
+    not within the 3 s window (batch runs, the experiments' run_one). Measured with the defaults:
+    (a) survives 2.0 N s and falls at 2.5 N s ~1.3 s after the push; (b) survives 3.0 N s."""
+    from mode_planner_node import experiments as E
+    from mode_planner_node.config import load_config
+    scen = "lateral_late"
+    t_push = E.push_times(load_config())[scen]
+    out = {}
+    for var in ("a", "b"):
+        r = E.run_one({"scenario": scen, "variant": var, "impulse_Ns": 2.5, "axis": E.SCENARIOS[scen]["axis"],
+                       "command": E.SCENARIOS[scen]["command"], "push_t_s": t_push,
+                       "duration_s": t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
+        out[var] = r
+    assert out["a"]["fallen"] is not None and out["a"]["fallen"] > t_push
+    assert out["b"]["fallen"] is None
+    # (b) really modified the timing: some cycle after the push shortened the running step
+    T = [h["T0"] for h in out["b"]["history"] if h["t_s"] > t_push]
+    assert min(T) < load_config()["step_duration_s"] - 1e-6

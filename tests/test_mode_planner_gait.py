@@ -9,6 +9,11 @@ from nao_gait_nodes.gaits import make_gait, registered_gaits
 from nao_gait_nodes.state_manager import StateManager
 
 
+# the open-loop tests feed all-zero joint angles: the measured feedback (kinematic DCM, measured
+# footholds; on by default) would read a robot folded at every joint, so they plan from their own plan
+OPEN_LOOP = {"parallel": False, "start_from": "plan", "dcm_feedback": "imu", "measured_footholds": False}
+
+
 def _state(t=0.0):
     z = np.zeros(26)
     return RobotState(t, z, z, np.zeros(8), np.zeros(3), np.zeros(3), np.zeros(3))
@@ -23,7 +28,7 @@ def test_registry_finds_mode_planner_by_entry_point():
 
 
 def test_stepping_on_the_spot_open_loop_is_stable_and_ranked_walk():
-    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan"})
+    g = make_gait("mode_planner", OPEN_LOOP)
     g.reset(_state(), np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0]))
     g.set_command(0.0, 0.0, 0.0)
     sup = []
@@ -114,7 +119,7 @@ def test_forward_command_from_standing_is_ramped_per_step():
     every step's advance grows by at most command_accel_mps2 * T per step (v T of the ramped
     command), up to the command's v T. Without the ramp the first landing was 0.12 m ahead and
     the MuJoCo NAO fell at 1.42 s (the batch run of README "Forward walking from a standing start")."""
-    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan"})
+    g = make_gait("mode_planner", OPEN_LOOP)
     l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
     g.reset(_state(), l0, r0)
     g.set_command(0.2, 0.0, 0.0)
@@ -135,12 +140,12 @@ def test_forward_command_from_standing_is_ramped_per_step():
 
 
 def test_measured_footholds_place_the_support_where_fk_says():
-    """measured_footholds (off by default): in the double support of a new step the support
+    """measured_footholds (on by default): in the double support of a new step the support
     foot = the previous support's place + the soles' measured displacement (leg FK, rotated by
     the IMU roll/pitch). Straight legs (FK: soles 2 HipOffsetY apart in the torso frame) and a
     torso rolled by 0.1 rad: the left support lands 2 HipOffsetY cos(0.1) left of the right foot."""
     from nao_gait_nodes.kinematics import LegKinematics
-    g = make_gait("mode_planner", {"parallel": False, "start_from": "plan", "measured_footholds": True})
+    g = make_gait("mode_planner", {**OPEN_LOOP, "measured_footholds": True})
     l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
     g.reset(_state(), l0, r0)
     g.set_command(0.0, 0.0, 0.0)

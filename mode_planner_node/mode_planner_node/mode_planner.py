@@ -39,6 +39,8 @@ class ModePlanner:
     def __init__(self, config: Optional[dict] = None):
         self.cfg = load_config(config)
         c = self.cfg
+        if c["dcm_feedback"] not in ("imu", "kinematic"):
+            raise ValueError(f"dcm_feedback must be 'imu' or 'kinematic', got {c['dcm_feedback']!r}")
         if c["start_from"] not in ("predicted", "plan"):
             raise ValueError(f"start_from must be 'predicted' or 'plan', got {c['start_from']!r}")
         self.modes = list(c["modes"]) if c["mode_switching"] else [c["fixed_mode"]]
@@ -61,6 +63,10 @@ class ModePlanner:
         self.selected = self.modes[0]
         self._imu_applied = np.zeros(2)
         self._fk = None
+        self._kdcm = None
+        self._last_plan = None
+        self._swing_from_now = None
+        self.last_dcm_error = np.zeros(2)
         self._prev_support_pose, self._prev_support_side = None, None
         self._measured_t, self._measured_side_of = None, None
         self._v_plan = np.zeros(2)      # the ramped command the steps are planned for (start from rest)
@@ -158,7 +164,10 @@ class ModePlanner:
             self._measure_foothold(t, state)
         cur = self.current
         z = float(com[2] - self.ground_z)
-        if c["imu_feedback"]:
+        if c["dcm_feedback"] == "kinematic":
+            vel = vel.copy()
+            vel[:2] += self._kinematic_dcm_increment(state, com, vel, z, cur)
+        elif c["imu_feedback"]:
             vel = vel.copy()
             vel[:2] += self._imu_dcm_increment(state, z)
         period = int(min(max((t - cur.t_start) / cur.T, 0.0), 0.999999) * int(c["step_periods"]))
@@ -167,7 +176,8 @@ class ModePlanner:
                            tau_virt=m * z * virt, current=cur, other_pose=self.swing_from.copy(),
                            v_des=self._v_plan.copy(), period=period, T_next=self.T_next,
                            f_next=None if self.f_next is None else np.asarray(self.f_next).copy(),
-                           theta0=self._theta_at(t, 0), theta_d0=self._theta_at(t, 1))
+                           theta0=self._theta_at(t, 0), theta_d0=self._theta_at(t, 1),
+                           swing_now=self._swing_at(t, -cur.side))
         results = self._evaluator.evaluate(inp)
         costs = {k: (r.e_stability, r.e_energy) for k, r in results.items()}
         prev = self.selected
@@ -179,7 +189,8 @@ class ModePlanner:
                                        for k in costs}}
         self.history.append({"t_s": t, "selected": best, "step_mode": win.steps[0].mode,
                              "period": period, **{f"e_{k}": e[k] for k in e},
-                             "T0": win.steps[0].T, "f1": win.steps[1].pose.copy(), "side": cur.side})
+                             "T0": win.steps[0].T, "f1": win.steps[1].pose.copy(), "side": cur.side,
+                             "dcm_error": self.last_dcm_error.copy()})
         if best != prev:
             self.events.append(f"t={t:.3f}: planner mode {prev} -> {best}")
         self.selected = best
@@ -189,7 +200,18 @@ class ModePlanner:
         self.f_next, self.next_side = win.steps[1].pose.copy(), win.steps[1].side
         self.T_next, self.next_mode = win.steps[1].T, win.steps[1].mode
         self._last = win
-        return self._to_plan(win)
+        self._swing_from_now = self._swing_at(t, -cur.side) if c["retarget_swing"] else None
+        plan = self._to_plan(win)
+        self._last_plan = plan
+        return plan
+
+    def _swing_at(self, t: float, side: int):
+        """(x, y) of foot ``side`` in the last Plan at t (None before the first step's plan)."""
+        p = self._last_plan
+        if p is None:
+            return None
+        i = int(np.clip(np.searchsorted(p.t_s, t - 1e-9), 0, len(p.t_s) - 1))
+        return np.asarray((p.l_sole if side > 0 else p.r_sole)[i, :2], float).copy()
 
     def _measure_foothold(self, t: float, state: RobotState) -> None:
         """The running step's support foot where it landed (kinematic odometry), not where it was
@@ -216,6 +238,30 @@ class ModePlanner:
         lim = self.cfg["mode"][cur.mode]
         ds = cur.ds_ratio if cur.ds_ratio is not None else float(lim["double_support_ratio"])
         return float(lim["flight_s"]) == 0 and t - cur.t_start < ds * cur.T
+
+    def _kinematic_dcm_increment(self, state: RobotState, com, vel, z: float, cur: Step) -> np.ndarray:
+        """The measured DCM error beyond the deadband, as a CoM velocity change [m/s] (every cycle).
+
+        Measured: xi_m = c_rel + v_rel / omega of the CoM relative to the running step's support
+        sole (state_estimation.KinematicDcm: encoders + IMU + the model). Planned: the start state's
+        xi_p = c + c_dot / omega - f_support. The part of xi_m - xi_p beyond ``kinematic_dcm_deadband_m``
+        moves the start DCM (as the velocity omega * excess; the CoM position stays on the plan, so
+        the stabilizer's reference stays continuous) every cycle, so the planner plans from the
+        measured DCM up to the deadband. Before the first step (double support on both feet) none."""
+        c = self.cfg
+        if self._kdcm is None:
+            from .state_estimation import KinematicDcm
+            self._kdcm = KinematicDcm()
+        w = math.sqrt(float(c["g_mps2"]) / max(z, 1e-3))
+        c_rel, v_rel = self._kdcm.relative(state.joint_pos, state.joint_vel, float(state.torso_rpy[0]),
+                                           float(state.torso_rpy[1]), state.gyro, cur.side)
+        xi_m = c_rel + v_rel / w
+        xi_p = np.asarray(com[:2], float) + np.asarray(vel[:2], float) / w - np.asarray(cur.pose, float)
+        err = xi_m - xi_p
+        dead = np.asarray(c["kinematic_dcm_deadband_m"], float)
+        excess = np.sign(err) * np.maximum(np.abs(err) - dead, 0.0)
+        self.last_dcm_error = err
+        return excess * w
 
     def _imu_dcm_increment(self, state: RobotState, z: float) -> np.ndarray:
         """The measured DCM error beyond the deadband, as a CoM velocity change [m/s] (each part once).
@@ -282,6 +328,8 @@ class ModePlanner:
                 T_ds = float(lim["double_support_ratio"]) * s.T
                 ph = (tau - T_ds) / (s.T - T_ds)
             swing = swing_pose(np.array([*swing_from, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph, h)
+            if i == 0 and self._swing_from_now is not None:
+                swing[:2] = self._retarget(swing_from, land.pose, ph, self._phase_now)
             if flight:                       # the take-off foot leaves the ground too
                 sup[2] += float(c["flight_foot_lift_m"]) * math.sin(math.pi * (tau - (s.T - fl)) / fl)
             feet = {s.side: sup, -s.side: swing}
@@ -297,8 +345,40 @@ class ModePlanner:
         support = 0.0 if double else float(s.side)
         return feet[1], feet[-1], support, flight
 
+    def _swing_phase(self, res: ModeResult, t: float) -> float:
+        """Swing phase of the running step 0 at t (as in :meth:`_feet`)."""
+        s = res.steps[0]
+        lim = self.cfg["mode"][s.mode]
+        tau = t - s.t_start
+        if float(lim["flight_s"]) > 0:
+            return tau / s.T
+        T_ds = float(lim["double_support_ratio"]) * s.T
+        return (tau - T_ds) / (s.T - T_ds)
+
+    def _retarget(self, p_from, p_to, ph: float, ph_now: float) -> np.ndarray:
+        """The swing's (x, y) re-targeted mid-swing: from where the last plan had the foot at
+        t_now (phase ph_now) to the (possibly modified) landing p_to over the remaining phase,
+        with the remaining part of the same quintic blend s(ph):
+
+            p(ph) = p_now + (s(ph) - s(ph_now)) / (1 - s(ph_now)) (p_to - p_now)
+
+        continuous at t_now, exact at the landing, and equal to the original blend
+        p_from + s(ph) (p_to - p_from) while the landing does not change."""
+        from nao_gait_nodes.footsteps import smooth01
+        p_now = self._swing_from_now
+        s_now = float(smooth01(float(np.clip(ph_now, 0.0, 1.0))))
+        if ph_now <= 0.0:
+            p_now = np.asarray(p_from, float)        # still on the ground at lift-off: the usual blend
+        if s_now >= 1.0 - 1e-9:
+            return np.asarray(p_to, float).copy()
+        s = float(smooth01(float(np.clip(ph, 0.0, 1.0))))
+        if ph <= ph_now:
+            return np.asarray(p_now, float).copy()
+        return p_now + (s - s_now) / (1.0 - s_now) * (np.asarray(p_to, float) - p_now)
+
     def _to_plan(self, res: ModeResult) -> Plan:
         n = len(res.t)
+        self._phase_now = self._swing_phase(res, float(res.t[0]))
         L = np.empty((n, 4)); R = np.empty((n, 4)); sup = np.empty(n); flight = np.zeros(n)
         for k, tk in enumerate(res.t):
             l, r, s, f = self._feet(res, float(tk))

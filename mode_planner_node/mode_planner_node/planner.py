@@ -67,6 +67,18 @@ class PlannerInput:
     f_next: Optional[np.ndarray] = None   # the current swing's planned landing (kept between cycles)
     theta0: np.ndarray = field(default_factory=lambda: np.zeros(2))     # flywheel angle [rad] and rate now
     theta_d0: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    swing_now: Optional[np.ndarray] = None   # (2,) the swinging foot's planned (x, y) at t_now (None: no reach limit)
+
+
+def swing_reach_box(lo, hi, swing_now, reach_m: float):
+    """The Fig. 5 box [lo, hi] of the running swing's landing intersected with what the swing foot
+    can still reach: |f - swing_now| <= reach_m per axis (reach = swing_reach_speed * time left).
+    Where the two do not overlap, the box collapses onto its point nearest the reachable square."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    p = np.asarray(swing_now, float)
+    lo2 = np.clip(np.maximum(lo, p - reach_m), lo, hi)
+    hi2 = np.clip(np.minimum(hi, p + reach_m), lo2, hi)
+    return lo2, hi2
 
 
 @dataclass
@@ -223,6 +235,11 @@ def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
             blo, bhi = footstep_box(steps[i - 1], pb.nominal[i].pose if i == 1 else
                                     pb.nominal[i].pose + (steps[1].pose - pb.nominal[1].pose),
                                     steps[i].side, lim)
+            v_reach = cfg.get("swing_reach_speed_mps")
+            if i == 1 and v_reach is not None and inp.swing_now is not None and steps[1].side != steps[0].side:
+                # the running swing lands at the end of step 0 (its duration as modified above)
+                blo, bhi = swing_reach_box(blo, bhi, inp.swing_now,
+                                           float(v_reach) * max(steps[0].t_end - inp.t_now, 0.0))
             lo += list(blo)
             hi += list(bhi)
         base = steps

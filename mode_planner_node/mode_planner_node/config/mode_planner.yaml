@@ -19,7 +19,7 @@ first_step_double_support_ratio: 0.5   # double support (the paper starts from w
 start_delay_s: 0.3           # standing before the first step (footsteps.yaml)
 max_vx_mps: 0.25             # ASSUMPTION: command clamp (footsteps.yaml max_step_x 0.08 m / 0.3 s)
 max_vy_mps: 0.12
-measured_footholds: false   # true: the support foot is placed where it landed (leg FK of the measured joints +
+measured_footholds: true    # true: the support foot is placed where it landed (leg FK of the measured joints +
                              # IMU roll/pitch, during double support) instead of where it was planned
 command_accel_mps2: 0.3      # ASSUMPTION: per step the planned command approaches the user's by at most
                              # this * T (a start from rest; the first weight-shift step plans v = 0).
@@ -125,4 +125,22 @@ virtual_torque_deadband_Nm: [0.2, 4.0]
 # gave 0.085 m. The deadband (ASSUMPTION) sits just above the unpushed maxima.
 imu_feedback: true
 imu_dcm_deadband_m: [0.04, 0.07]
+# dcm_feedback: imu = the IMU estimate above; kinematic = the CoM relative to the support sole from the
+# encoders + IMU attitude + gyro through the model (state_estimation.py), compared with the plan's DCM
+# relative to its support foot; the part beyond the deadband [x, y] enters every cycle's start DCM.
+dcm_feedback: kinematic
+# The running swing is re-targeted mid-swing from where the last plan had it (no jump of the foot
+# reference when its landing is modified) and its landing may only move as far as the foot can
+# still travel: |f_1 - p_swing(t_now)| <= swing_reach_speed_mps * (time to its touch-down), per axis.
+# ASSUMPTION 0.35 m/s: the nominal 0.08 m step swings in 0.24 s (0.33 m/s mean); MEASURED on a 2.5 N s
+# forward push the modified swing reference ran 0.074 m in 0.06 s while the sole followed 0.027 m
+# and touched down 5 cm short. null = no reach limit.
+retarget_swing: false          # MEASURED worse (see the README): forward (b) 2.0 -> fell at 2.0 N s
+swing_reach_speed_mps: null    # 0.35 MEASURED worse: forward (b) fell at 2.0 N s, lateral early (b) 2.5 -> 2.0
+# MEASURED (no push, 3.5 s stepping on the spot / walking 5 cm/s, deadband off): |xi_m - xi_p| sagittal
+# p95 0.006-0.008 m, max 0.006-0.011 m; lateral p95 0.040 m, max 0.050-0.051 m (the lateral sway of every
+# step differs from the LIP plan). A 2.5 N s push moves the DCM by dv/omega = 0.076 m. ASSUMPTION: the
+# deadband [x, y] sits just above the sagittal maxima and inside the lateral p95 (0.035 m lateral gave the
+# best survived impulses of 0.035 and 0.05; 0.03/0.03 fell without a push in variant (a))
+kinematic_dcm_deadband_m: [0.015, 0.035]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)
