@@ -137,6 +137,31 @@ def test_timeline_heights_per_mode():
         assert sides == ([-1, -1, -1, -1] if mode == "hop" else [-1, 1, -1, 1])
 
 
+def test_timeline_height_acceleration_is_bounded_late_in_a_jump_step():
+    """A hop step planned 20 ms before its flight from a CoM 3 cm low: the two-piece height would ask
+    ~(0.03 m)/(0.01 s)^2 of the legs; with max_height_accel_mps2 the support z_dd stays inside it."""
+    cfg = load_config()
+    lims = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.055, "toe_x": 0.1, "inner_y": -0.039, "outer_y": 0.052}
+    first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.0, T=0.2, mode="hop", zmp_from=np.zeros(2))
+    steps = nominal_steps(first, 3, (0, 0), ["hop"] * 3, lims, cfg, [0.2] * 3)
+    t_now = 0.2 - lims["hop"].flight_s - 0.02
+    zmax = cfg["max_height_accel_mps2"]
+    tl = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, cfg, sole, np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl.z_dd[tl.contact != 0])) == pytest.approx(zmax)
+    tl0 = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, {**cfg, "max_height_accel_mps2": None}, sole,
+                         np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl0.z_dd[tl0.contact != 0])) > 10 * zmax      # unbounded before
+
+
+def test_swing_reach_box():
+    from mode_planner_node.planner import swing_reach_box
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.01, -0.05], 0.02)
+    assert lo == pytest.approx([0.0, -0.07]) and hi == pytest.approx([0.03, -0.03])
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.2, -0.05], 0.02)   # out of reach: nearest point
+    assert lo == pytest.approx([0.08, -0.07]) and hi == pytest.approx([0.08, -0.03])
+
+
 def test_two_piece_height_exact():
     a1, a2 = two_piece_height(0.25, -0.1, 0.26, 0.2, 0.2)
     h = 0.1

@@ -164,6 +164,14 @@ class ModePlanner:
             self._measure_foothold(t, state)
         cur = self.current
         z = float(com[2] - self.ground_z)
+        # the height the planner starts from stays where the NAO's legs can hold the CoM: a run/hop
+        # plan abandoned mid-jump for walking left its own (z, z_dot) running away (MEASURED: z =
+        # 0.71 m, z_dot = -3.1 m/s at 2.52 s after a 2.1 N s forward push; DCM ~3e4 m in the Plan)
+        z_lo, z_hi = (float(c["z0_m"]) + float(d) for d in c["start_height_band_m"])
+        if not (z_lo <= z <= z_hi) or abs(float(vel[2])) > float(c["start_height_rate_max_mps"]):
+            vel = vel.copy()
+            z = float(np.clip(z, z_lo, z_hi))
+            vel[2] = float(np.clip(vel[2], -float(c["start_height_rate_max_mps"]), float(c["start_height_rate_max_mps"])))
         if c["dcm_feedback"] == "kinematic":
             vel = vel.copy()
             vel[:2] += self._kinematic_dcm_increment(state, com, vel, z, cur)

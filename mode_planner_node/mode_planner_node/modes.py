@@ -155,6 +155,11 @@ def build_timeline(steps: Sequence[Step], limits: dict, t_now: float, z_now: flo
             a1, a2 = two_piece_height(zc, vc, z0, v_to, Ts)
             j = np.arange(kf - ka)
             zdd_s = np.where(j < 0.5 * (kf - ka), a1, a2)
+            # a support part of a few samples asks for an unbounded z_dd (MEASURED: -159 m/s^2 and
+            # z = 0.87 m in a hop plan 20 ms before its take-off); the legs give at most this
+            zmax = cfg.get("max_height_accel_mps2")
+            if zmax is not None:
+                zdd_s = np.clip(zdd_s, -float(zmax), float(zmax))
             z_dd[ka:kf] = zdd_s
             # exact double integration of the piecewise-constant acceleration (sample start values)
             vv = vc + np.concatenate([[0.0], np.cumsum(zdd_s * dt)])

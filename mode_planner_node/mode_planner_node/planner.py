@@ -285,7 +285,11 @@ def _trajectory(res: ModeResult, pb: _Problem, parts: dict) -> None:
     res.com_vel = np.column_stack([x[:, 0, 1], x[:, 1, 1], zd])
     res.zmp = parts["p_gr"][:h]
     res.zmp_des = tl.p_des[:h]
-    w = np.sqrt(np.maximum((g + tl.z_dd[:h]) / z, 1e-9))
+    # omega of eq. (4); in flight (z_dd = -g) the pendulum has no omega and the DCM is undefined:
+    # there the Plan carries the LIP DCM of the height, omega = sqrt(g / z) (the DCM the touch-down
+    # starts from if the height stays), so the published DCM stays finite (it was ~1e4 m: the state
+    # manager rejected such plans)
+    w = np.sqrt(np.where(tl.contact[:h] == CONTACT_NONE, g, np.maximum(g + tl.z_dd[:h], 1e-9)) / z)
     res.dcm = res.com[:, :2] + res.com_vel[:, :2] / w[:, None]
     res.theta = np.vstack([inp.theta0, parts["theta"][:h - 1]])     # sample k = state at t_k
     res.theta_d = np.vstack([inp.theta_d0, parts["theta_d"][:h - 1]])

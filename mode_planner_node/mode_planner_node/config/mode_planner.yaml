@@ -8,6 +8,12 @@ planner_dt_s: 0.02           # the paper's planner period (Section II: 20 ms)
 sample_dt_s: 0.01            # ASSUMPTION: discretisation of the LTVIP (eq. 5); 1/2 of the planner period,
                              # fine enough for 0.3 s steps (30 samples/step), cheap enough for 20 ms cycles
 plan_horizon_s: 0.2          # length of the Plan handed to the state manager (as the other gaits)
+# ASSUMPTION: the CoM height each cycle starts from is kept in z0 + [lo, hi] and its rate within
+# +-this (the NAO's legs: standing CoM 0.262 m with bent knees; a 0.04 s flight needs v_z = g T_f / 2 = 0.2 m/s)
+start_height_band_m: [-0.04, 0.03]
+start_height_rate_max_mps: 0.5
+max_height_accel_mps2: 5.0   # ASSUMPTION: |z_dd| of a support part (0.5 g; a steady 0.04 s-flight run needs
+                             # g T_f / (T - T_f) = 2.5 m/s^2 at T = 0.2 s); null = unbounded (before issue 9)
 z0_m: 0.26                   # nominal CoM height above the ground (NAO standing keyframe CoM ~0.262 m)
 
 # --- the command (Fig. 5): footsteps = v_des + v_offset,i ; three steps (target gait 2 + first cyclic) ---
