@@ -46,17 +46,37 @@ def target_dcm(q_u_ce, s_c0, s_ce, lambda_q: float, R_z=None) -> np.ndarray:
     return np.linalg.solve(R - lambda_q * np.eye(2), rhs)
 
 
-def solve_cyclic(A, B, x0, tau_des, tau_virt, tau_template, k_c0: int, k_ce: int, s_c0, s_ce,
-                 R_z=None) -> CyclicSolution:
-    """Eqs. (8-14) for both axes. A (n,2,2), B (n,2) of eq. (5) (shared by x and y); x0 (2 axes, 2)
-    rows [x, x_dot] per axis; tau_* (n, 2) per axis; samples [0, k_c0) target, [k_c0, k_ce) cyclic."""
-    dcm = dcm_decomposition(transition(A, k_ce, k_c0))
+@dataclass
+class CyclicFactors:
+    """What eqs. (7-9, 13) take from the pendulum alone (A, B, k_c0, k_ce), not from the torques or
+    footsteps: the cyclic gait's DCM split of phi(k_ce, k_c0), the input weights on q[k_ce] (eq. 9)
+    and q[k_c0] (eq. 13), and v_q^T phi(k_c0, 0). Shared by every candidate of a cycle whose height
+    profile and timing are the same (the footstep descent, the constant-height approximate model)."""
+    lambda_q: float
+    v_q: np.ndarray
+    c_cyc: np.ndarray
+    c_tgt: np.ndarray
+    gq: np.ndarray
+
+
+def cyclic_factors(A, B, k_c0: int, k_ce: int) -> CyclicFactors:
+    dcm = dcm_decomposition(transition(A, k_ce, k_c0))                  # eq. (7)
     v_q = dcm.v_q
     c_cyc = divergent_row_weights(A, B, v_q, k_ce, k_c0)              # eq. (9) weights, cyclic gait
-    q_u_ce = c_cyc[k_c0:k_ce] @ tau_des[k_c0:k_ce]                     # (2,)
-    q_target = target_dcm(q_u_ce, s_c0, s_ce, dcm.lambda_q, R_z)       # eq. (10)
     c_tgt = divergent_row_weights(A, B, v_q, k_c0, 0)[:k_c0]           # eq. (13) weights, target gait
     gq = v_q @ transition(A, k_c0, 0)                                  # v_q^T phi(k_c0, 0)
+    return CyclicFactors(dcm.lambda_q, v_q, c_cyc, c_tgt, gq)
+
+
+def solve_cyclic(A, B, x0, tau_des, tau_virt, tau_template, k_c0: int, k_ce: int, s_c0, s_ce,
+                 R_z=None, factors: CyclicFactors = None) -> CyclicSolution:
+    """Eqs. (8-14) for both axes. A (n,2,2), B (n,2) of eq. (5) (shared by x and y); x0 (2 axes, 2)
+    rows [x, x_dot] per axis; tau_* (n, 2) per axis; samples [0, k_c0) target, [k_c0, k_ce) cyclic.
+    ``factors``: :func:`cyclic_factors` of the same (A, B, k_c0, k_ce) when already computed."""
+    f = cyclic_factors(A, B, k_c0, k_ce) if factors is None else factors
+    v_q, c_cyc, c_tgt, gq = f.v_q, f.c_cyc, f.c_tgt, f.gq
+    q_u_ce = c_cyc[k_c0:k_ce] @ tau_des[k_c0:k_ce]                     # (2,)
+    q_target = target_dcm(q_u_ce, s_c0, s_ce, f.lambda_q, R_z)         # eq. (10)
     q_x0 = np.array([gq @ np.asarray(x0[0], float), gq @ np.asarray(x0[1], float)])
     q_virt = c_tgt @ tau_virt[:k_c0]
     q_des = c_tgt @ tau_des[:k_c0]
@@ -67,7 +87,7 @@ def solve_cyclic(A, B, x0, tau_des, tau_virt, tau_template, k_c0: int, k_ce: int
     tau_req = tau_des.copy()
     tau_req[:k_c0] = tau_virt[:k_c0] + tau_des[:k_c0] + alpha * tau_template[:k_c0]  # eq. (12)
     return CyclicSolution(alpha=alpha, q_target=q_target, q_free=q_free, q_template=q_tmpl,
-                          lambda_q=dcm.lambda_q, v_q=v_q, tau_req=tau_req)
+                          lambda_q=f.lambda_q, v_q=v_q, tau_req=tau_req)
 
 
 def zmp_torque(p_xy, mass_kg: float, g_mps2: float, z_dd) -> np.ndarray:

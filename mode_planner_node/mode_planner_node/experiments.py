@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from nao_gait_nodes import metrics
 from nao_gait_nodes.executor import make_executor
@@ -62,7 +63,7 @@ SCENARIOS = {
 def run_one(task: dict) -> dict:
     """One batch run (picklable for the executor): task = {scenario, variant, impulse_Ns | mode}."""
     from nao_gait_nodes.batch import run_scenario
-    gc = {"parallel": False, **VARIANTS[task.get("variant", "c")]}
+    gc = {"parallel": False, **task.get("overrides", {}), **VARIANTS[task.get("variant", "c")]}
     if "fixed_mode" in task:
         gc.update(mode_switching=False, fixed_mode=task["fixed_mode"])
     sc = {"command": task["command"], "duration_s": task["duration_s"]}
@@ -85,12 +86,12 @@ class _Log:            # what metrics.survived_impulse reads
 
 def sweep_task(args) -> dict:
     """survived_impulse for one (scenario, variant): impulses in increasing order, stop at a fall."""
-    scen, var, impulses, t_push, mass = args
+    scen, var, impulses, t_push, mass, overrides = args
     runs = {}
 
     def run_push(J):
         r = run_one({"scenario": scen, "variant": var, "impulse_Ns": J, "axis": SCENARIOS[scen]["axis"],
-                     "command": SCENARIOS[scen]["command"], "push_t_s": t_push,
+                     "command": SCENARIOS[scen]["command"], "push_t_s": t_push, "overrides": overrides,
                      "duration_s": t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
         runs[J] = r
         return _Log(r)
@@ -109,8 +110,23 @@ def main(argv=None) -> int:
                     help="impulses tried in increasing order [N s] (default 0.5..5)")
     ap.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma-separated, of " + ",".join(SCENARIOS))
     ap.add_argument("--variants", default="a,b,c")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
+                    help="planner config override for every run, e.g. --set swing_profile=smooth_trapezoid "
+                         "(repeatable; top-level keys of config/mode_planner.yaml)")
+    ap.add_argument("--no-flight", action="store_true", help="skip the forced run/hop flight runs")
     a = ap.parse_args(argv)
-    cfg = load_config()
+    overrides = {}
+    for kv in a.set:
+        if "=" not in kv:
+            print(f"--set expects KEY=YAML, got {kv!r}", file=sys.stderr)
+            return 2
+        k, v = kv.split("=", 1)
+        overrides[k.strip()] = yaml.safe_load(v)
+    try:
+        cfg = load_config(overrides)
+    except ValueError as e:
+        print(f"--set: {e}", file=sys.stderr)
+        return 2
     mass = model_mass_kg()
     z0 = float(cfg["z0_m"])
     times = push_times(cfg)
@@ -123,15 +139,16 @@ def main(argv=None) -> int:
     variants = [v for v in a.variants.split(",") if v]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = [(s, v, impulses, times[s], mass) for s in scens for v in variants]
-    flight_tasks = [{"fixed_mode": m, "command": [0.0, 0.0, 0.0], "duration_s": 3.0} for m in ("run", "hop")]
+    tasks = [(s, v, impulses, times[s], mass, overrides) for s in scens for v in variants]
+    flight_tasks = [] if a.no_flight else [{"fixed_mode": m, "command": [0.0, 0.0, 0.0], "duration_s": 3.0,
+                                            "overrides": overrides} for m in ("run", "hop")]
     t0 = time.time()
     progress = lambda d, n: print(f"  {d}/{n} done ({time.time() - t0:.0f} s)", flush=True)
     with make_executor(a.executor) as ex:
         print(f"{len(tasks)} impulse sweeps + {len(flight_tasks)} flight runs on {ex}", flush=True)
         sweeps = ex.map(sweep_task, tasks, progress=progress)
         flights = ex.map(run_one, flight_tasks, progress=progress)
-    report = write_results(out, sweeps, flights, mass, z0, times, impulses)
+    report = write_results(out, sweeps, flights, mass, z0, times, impulses, overrides)
     print(report)
     return 0
 
@@ -160,7 +177,7 @@ def _flight_summary(r, mass):
             "servo_saturation": sat[:6], "leg_pitch_saturation": legs}
 
 
-def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
+def write_results(out: Path, sweeps, flights, mass, z0, times, impulses, overrides=None) -> str:
     from . import experiment_plots
     rows = []
     table = ["| experiment | variant | survived impulse [N s] | [N s/kg] | Δv/√(g z0) | tried (impulse: survived) | "
@@ -188,12 +205,13 @@ def write_results(out: Path, sweeps, flights, mass, z0, times, impulses) -> str:
         ftab.append(f"| {f['mode']} | {f['fallen'] if f['fallen'] is not None else 'no fall'} | {f['n_flights']} | "
                     f"{f['longest_flight_s']:.3f} | {f['min_foot_force_sum_N']:.2f} | {top} |")
     (out / "results.json").write_text(json.dumps({"mass_kg": mass, "z0_m": z0, "sweeps": rows, "flight": fl,
-                                                  "impulses_tried_Ns": impulses}, indent=1, default=float))
+                                                  "impulses_tried_Ns": impulses, "config_overrides": overrides or {}}, indent=1, default=float))
     experiment_plots.timeline(out / "timeline.png", sweeps, mass)
     experiment_plots.capability_map(out / "capability_map.png", rows)
     text = "\n".join(["# Mode planner push experiments (seed 001 Section VI), batch mode", "",
                       f"NAO model mass {mass:.3f} kg, z0 {z0} m; ASIMO: 28 N s = 0.58 N s/kg forward, "
-                      "10-14 N s lateral.", ""] + table + ["", "Flight (DESIGN §7):", ""] + ftab + [""])
+                      "10-14 N s lateral.", "",
+                      f"Planner config overrides: {overrides}" if overrides else "Planner config: defaults", ""] + table + ["", "Flight (DESIGN §7):", ""] + ftab + [""])
     (out / "results.md").write_text(text)
     return text
 

@@ -21,7 +21,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from nao_gait_nodes.footsteps import swing_pose
+from nao_gait_nodes.footsteps import SWING_PROFILES, smooth01, smooth_trapezoid01, swing_pose
 from nao_gait_nodes.gait_api import Plan, RobotState, standing_plan
 
 from .config import load_config
@@ -43,6 +43,10 @@ class ModePlanner:
             raise ValueError(f"dcm_feedback must be 'imu' or 'kinematic', got {c['dcm_feedback']!r}")
         if c["start_from"] not in ("predicted", "plan"):
             raise ValueError(f"start_from must be 'predicted' or 'plan', got {c['start_from']!r}")
+        if c["swing_profile"] not in SWING_PROFILES:
+            raise ValueError(f"swing_profile must be one of {SWING_PROFILES}, got {c['swing_profile']!r}")
+        if c["swing_profile"] == "smooth_trapezoid":
+            smooth_trapezoid01(0.5, float(c["swing_ramp_fraction"]))      # checks the ramp fraction
         self.modes = list(c["modes"]) if c["mode_switching"] else [c["fixed_mode"]]
         self._config = config
         self._evaluator = None
@@ -335,7 +339,8 @@ class ModePlanner:
             else:
                 T_ds = float(lim["double_support_ratio"]) * s.T
                 ph = (tau - T_ds) / (s.T - T_ds)
-            swing = swing_pose(np.array([*swing_from, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph, h)
+            swing = swing_pose(np.array([*swing_from, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph, h,
+                               c["swing_profile"], float(c["swing_ramp_fraction"]))
             if i == 0 and self._swing_from_now is not None:
                 swing[:2] = self._retarget(swing_from, land.pose, ph, self._phase_now)
             if flight:                       # the take-off foot leaves the ground too
@@ -346,7 +351,7 @@ class ModePlanner:
             if flight:
                 ph = (tau - (s.T - fl)) / fl
                 sup = swing_pose(np.array([*s.pose, gz, 0.0]), np.array([*land.pose, gz, 0.0]), ph,
-                                 float(c["flight_foot_lift_m"]))
+                                 float(c["flight_foot_lift_m"]), c["swing_profile"], float(c["swing_ramp_fraction"]))
             held = np.array([*(swing_from + (s.pose - steps[0].pose)), gz + h, 0.0])
             feet = {s.side: sup, -s.side: held}
             double = False
@@ -366,20 +371,23 @@ class ModePlanner:
     def _retarget(self, p_from, p_to, ph: float, ph_now: float) -> np.ndarray:
         """The swing's (x, y) re-targeted mid-swing: from where the last plan had the foot at
         t_now (phase ph_now) to the (possibly modified) landing p_to over the remaining phase,
-        with the remaining part of the same quintic blend s(ph):
+        with the remaining part of the same blend s(ph) (``swing_profile``):
 
             p(ph) = p_now + (s(ph) - s(ph_now)) / (1 - s(ph_now)) (p_to - p_now)
 
         continuous at t_now, exact at the landing, and equal to the original blend
         p_from + s(ph) (p_to - p_from) while the landing does not change."""
-        from nao_gait_nodes.footsteps import smooth01
+        if self.cfg["swing_profile"] == "quintic":
+            blend = smooth01
+        else:
+            blend = lambda x: smooth_trapezoid01(x, float(self.cfg["swing_ramp_fraction"]))
         p_now = self._swing_from_now
-        s_now = float(smooth01(float(np.clip(ph_now, 0.0, 1.0))))
+        s_now = float(blend(float(np.clip(ph_now, 0.0, 1.0))))
         if ph_now <= 0.0:
             p_now = np.asarray(p_from, float)        # still on the ground at lift-off: the usual blend
         if s_now >= 1.0 - 1e-9:
             return np.asarray(p_to, float).copy()
-        s = float(smooth01(float(np.clip(ph, 0.0, 1.0))))
+        s = float(blend(float(np.clip(ph, 0.0, 1.0))))
         if ph <= ph_now:
             return np.asarray(p_now, float).copy()
         return p_now + (s - s_now) / (1.0 - s_now) * (np.asarray(p_to, float) - p_now)

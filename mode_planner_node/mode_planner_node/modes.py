@@ -116,28 +116,42 @@ def foot_box(pose, side: int, sole: dict, margin: float):
     return np.array([p[0] + x0, p[1] + y0]), np.array([p[0] + x1, p[1] + y1])
 
 
-def build_timeline(steps: Sequence[Step], limits: dict, t_now: float, z_now: float, zd_now: float,
-                   cfg: dict, sole: dict, other_pose: np.ndarray) -> Timeline:
-    """Sample the gait of ``steps`` (the first one running at ``t_now``) every ``sample_dt_s``.
+@dataclass
+class TimelineSkeleton:
+    """The part of a :class:`Timeline` that depends on the steps' timing and modes only, not on
+    their poses: sample bounds, height profile, contact and per-step blend weights. The footstep
+    descent of one cycle changes poses only, so its candidates share one skeleton."""
+    k_start: np.ndarray
+    t: np.ndarray
+    z: np.ndarray
+    z_dd: np.ndarray
+    contact: np.ndarray
+    step_of: np.ndarray
+    z_end: float
+    v_end: float
+    parts: list                # per step: (ka, kb, kf, ds mask or None, ZMP blend a or None)
 
-    limits: mode name -> ModeLimits; other_pose: the non-supporting foot's pose at t_now (the
-    walking double support of step 0 spans it)."""
+
+def timing_key(steps: Sequence[Step]) -> tuple:
+    """What :func:`timeline_skeleton` reads from the steps (for caching it within a cycle)."""
+    return tuple((s.t_start, s.T, s.mode, s.ds_ratio) for s in steps)
+
+
+def timeline_skeleton(steps: Sequence[Step], limits: dict, t_now: float, z_now: float, zd_now: float,
+                      cfg: dict) -> TimelineSkeleton:
+    """The pose-free part of :func:`build_timeline` (same arguments but the sole and other_pose)."""
     dt = float(cfg["sample_dt_s"])
     g = float(cfg["g_mps2"])
     z0 = float(cfg["z0_m"])
-    margin = float(cfg["polygon_margin_m"])
-    zoff = np.array([float(cfg["zmp_offset_x_m"]), 0.0])
     k_bounds = [0]
     for s in steps:
         k_bounds.append(max(k_bounds[-1] + 1, int(round((s.t_end - t_now) / dt))))
     n = k_bounds[-1]
     t = t_now + dt * np.arange(n)
-    z = np.empty(n); z_dd = np.empty(n); p = np.empty((n, 2))
-    lo = np.full((n, 2), np.nan); hi = np.full((n, 2), np.nan)
+    z = np.empty(n); z_dd = np.empty(n)
     contact = np.empty(n, dtype=int); step_of = np.empty(n, dtype=int)
     zc, vc = float(z_now), float(zd_now)
-    prev_pose = np.asarray(other_pose, float)
-    prev_side = -steps[0].side
+    parts = []
     for i, s in enumerate(steps):
         lim = limits[s.mode]
         ka, kb = k_bounds[i], k_bounds[i + 1]
@@ -172,31 +186,57 @@ def build_timeline(steps: Sequence[Step], limits: dict, t_now: float, z_now: flo
             z[kf:kb] = zc + vc * j - 0.5 * g * j * j
             T_fl = (kb - kf) * dt
             zc, vc = zc + vc * T_fl - 0.5 * g * T_fl * T_fl, vc - g * T_fl
-        # ZMP and support polygon
-        target = s.pose + zoff
-        blo, bhi = foot_box(s.pose, s.side, sole, margin)
         r_ds = lim.double_support_ratio if s.ds_ratio is None else s.ds_ratio
         if lim.name == "walk" and r_ds > 0:
             T_ds = r_ds * s.T
             ds = tau < T_ds
             a = np.clip(tau / T_ds, 0.0, 1.0)[:, None]
+            contact[ka:kb] = np.where(ds, CONTACT_DOUBLE, CONTACT_SINGLE)
+        else:
+            ds, a = None, None
+            contact[ka:kb] = CONTACT_SINGLE
+        if kb > kf:
+            contact[kf:kb] = CONTACT_NONE
+        parts.append((ka, kb, kf, ds, a))
+    return TimelineSkeleton(k_start=np.array(k_bounds), t=t, z=z, z_dd=z_dd, contact=contact,
+                            step_of=step_of, z_end=zc, v_end=vc, parts=parts)
+
+
+def build_timeline(steps: Sequence[Step], limits: dict, t_now: float, z_now: float, zd_now: float,
+                   cfg: dict, sole: dict, other_pose: np.ndarray,
+                   skeleton: Optional[TimelineSkeleton] = None) -> Timeline:
+    """Sample the gait of ``steps`` (the first one running at ``t_now``) every ``sample_dt_s``.
+
+    limits: mode name -> ModeLimits; other_pose: the non-supporting foot's pose at t_now (the
+    walking double support of step 0 spans it). ``skeleton``: :func:`timeline_skeleton` of the
+    same steps' timing (:func:`timing_key`), when already computed (it is not copied: read-only)."""
+    sk = timeline_skeleton(steps, limits, t_now, z_now, zd_now, cfg) if skeleton is None else skeleton
+    margin = float(cfg["polygon_margin_m"])
+    zoff = np.array([float(cfg["zmp_offset_x_m"]), 0.0])
+    n = len(sk.t)
+    p = np.empty((n, 2))
+    lo = np.full((n, 2), np.nan); hi = np.full((n, 2), np.nan)
+    prev_pose = np.asarray(other_pose, float)
+    prev_side = -steps[0].side
+    for s, (ka, kb, kf, ds, a) in zip(steps, sk.parts):
+        # ZMP and support polygon
+        target = s.pose + zoff
+        blo, bhi = foot_box(s.pose, s.side, sole, margin)
+        if ds is not None:
             p[ka:kb] = s.zmp_from + a * (target - s.zmp_from)
             olo, ohi = foot_box(prev_pose, prev_side, sole, margin)
             lo[ka:kb] = np.where(ds[:, None], np.minimum(blo, olo), blo)
             hi[ka:kb] = np.where(ds[:, None], np.maximum(bhi, ohi), bhi)
-            contact[ka:kb] = np.where(ds, CONTACT_DOUBLE, CONTACT_SINGLE)
         else:
             p[ka:kb] = target
             lo[ka:kb] = blo
             hi[ka:kb] = bhi
-            contact[ka:kb] = CONTACT_SINGLE
         if kb > kf:
             lo[kf:kb] = np.nan
             hi[kf:kb] = np.nan
-            contact[kf:kb] = CONTACT_NONE
         prev_pose, prev_side = s.pose, s.side
-    return Timeline(t=t, z=z, z_dd=z_dd, p_des=p, box_lo=lo, box_hi=hi, contact=contact,
-                    step_of=step_of, k_start=np.array(k_bounds), z_end=zc, v_end=vc)
+    return Timeline(t=sk.t, z=sk.z, z_dd=sk.z_dd, p_des=p, box_lo=lo, box_hi=hi, contact=sk.contact,
+                    step_of=sk.step_of, k_start=sk.k_start, z_end=sk.z_end, v_end=sk.v_end)
 
 
 def nominal_steps(first: Step, n_steps: int, v_des_xy, modes: Sequence[str], limits: dict,

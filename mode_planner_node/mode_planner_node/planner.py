@@ -18,10 +18,10 @@ import numpy as np
 import yaml
 
 from .config import load_config, model_mass_kg
-from .cyclic_gait import solve_cyclic, template_torque, zmp_torque
+from .cyclic_gait import cyclic_factors, solve_cyclic, template_torque, zmp_torque
 from .ltvip import discretize
 from .modes import (CONTACT_NONE, Step, build_timeline, footstep_box, mode_limits, nominal_steps,
-                    with_poses)
+                    timeline_skeleton, timing_key, with_poses)
 from .ranking import energy_cost
 from .step_modification import descend
 from .torque_limits import Flywheel, friction_limit, limit_support, upper_body_pitch_inertia
@@ -144,12 +144,46 @@ class _Problem:
         tau_v = np.sign(tau_v) * np.maximum(np.abs(tau_v) - dead, 0.0)
         self.tau_virt_vec = tau_v
         self.n_virt = max(1, int(round(float(cfg["planner_dt_s"]) / self.dt)))
+        # within a cycle many candidates share the pendulum (the same height profile: every footstep
+        # candidate, every candidate of the constant-height approximate model): eq. (5)'s A, B and
+        # the cyclic factors (eqs. 7-9, 13) are computed once per distinct (z, z_dd, k_c0, k_ce), and
+        # the timeline's pose-free skeleton once per distinct timing (every footstep candidate).
+        # The cached values are the ones a recomputation gives (results identical bit for bit).
+        self._cache = {} if cfg["cycle_cache"] else None
+
+    def _skeleton(self, steps):
+        """The timeline's pose-free part (modes.timeline_skeleton), cached within the cycle by timing."""
+        if self._cache is None:
+            return None
+        key = timing_key(steps)
+        sk = self._cache.get(key)
+        if sk is None:
+            inp = self.inp
+            sk = self._cache[key] = timeline_skeleton(steps, self.ctx.limits, inp.t_now, inp.z, inp.z_dot, self.ctx.cfg)
+        return sk
+
+    def _pendulum(self, z, z_dd, m, g, k_c0, k_ce):
+        """(A, B, cyclic factors) of eq. (5) for this height profile, cached within the cycle."""
+        if self._cache is None:
+            A, B = discretize(z, z_dd, m, self.dt, g)
+            return A, B, None
+        key = (z.tobytes(), z_dd.tobytes())
+        hit = self._cache.get(key)
+        if hit is None:
+            A, B = discretize(z, z_dd, m, self.dt, g)
+            hit = self._cache[key] = (A, B, {})
+        A, B, fac = hit
+        f = fac.get((k_c0, k_ce))
+        if f is None:
+            f = fac[(k_c0, k_ce)] = cyclic_factors(A, B, k_c0, k_ce)
+        return A, B, f
 
     def cost_and_parts(self, steps: List[Step], approx: bool = False):
         ctx, cfg, inp = self.ctx, self.ctx.cfg, self.inp
         g, m = float(cfg["g_mps2"]), ctx.mass_kg
         z0 = float(cfg["z0_m"])
-        tl = build_timeline(steps[:4], ctx.limits, inp.t_now, inp.z, inp.z_dot, cfg, ctx.sole, inp.other_pose)
+        tl = build_timeline(steps[:4], ctx.limits, inp.t_now, inp.z, inp.z_dot, cfg, ctx.sole, inp.other_pose,
+                            skeleton=self._skeleton(steps[:4]))
         n = len(tl.t)
         k_c0, k_ce = int(tl.k_start[2]), int(tl.k_start[4])
         if approx:               # the LTI pendulum of [8]: constant height, always in contact
@@ -167,13 +201,13 @@ class _Problem:
                 hi[np.isnan(hi)] = np.inf
         else:
             z, z_dd, contact, lo, hi = tl.z, tl.z_dd, tl.contact, tl.box_lo, tl.box_hi
-        A, B = discretize(z, z_dd, m, self.dt, g)
+        A, B, fac = self._pendulum(z, z_dd, m, g, k_c0, k_ce)
         tau_des = zmp_torque(tl.p_des, m, g, z_dd)
         tau_virt = np.zeros((n, 2))
         tau_virt[:min(self.n_virt, k_c0)] = self.tau_virt_vec
         tmpl = template_torque(contact, z_dd, m, g, k_c0, float(cfg["template_single_support_weight"]))
         s_c0, s_ce = steps[2].pose, steps[4].pose
-        sol = solve_cyclic(A, B, inp.x0, tau_des, tau_virt, tmpl, k_c0, k_ce, s_c0, s_ce)
+        sol = solve_cyclic(A, B, inp.x0, tau_des, tau_virt, tmpl, k_c0, k_ce, s_c0, s_ce, factors=fac)
         tau_gr, p_gr = limit_support(sol.tau_req, z_dd, lo, hi, contact, m, g)
         tau_w, theta, theta_d = ctx.flywheel.distribute(sol.tau_req - tau_gr, self.dt, inp.theta0, inp.theta_d0)
         err = sol.tau_req - tau_gr - tau_w

@@ -8,6 +8,8 @@ planner_dt_s: 0.02           # the paper's planner period (Section II: 20 ms)
 sample_dt_s: 0.01            # ASSUMPTION: discretisation of the LTVIP (eq. 5); 1/2 of the planner period,
                              # fine enough for 0.3 s steps (30 samples/step), cheap enough for 20 ms cycles
 plan_horizon_s: 0.2          # length of the Plan handed to the state manager (as the other gaits)
+cycle_cache: true            # reuse eq. (5)'s A, B and the cyclic factors among a cycle's candidates with the same
+                             # height profile (identical results; false = recompute each, the pre-i9b cycle time)
 # ASSUMPTION: the CoM height each cycle starts from is kept in z0 + [lo, hi] and its rate within
 # +-this (the NAO's legs: standing CoM 0.262 m with bent knees; a 0.04 s flight needs v_z = g T_f / 2 = 0.2 m/s)
 start_height_band_m: [-0.04, 0.03]
@@ -32,6 +34,9 @@ command_accel_mps2: 0.3      # ASSUMPTION: per step the planned command approach
                              # MEASURED: without it 0.2 m/s from t = 0 fell at 1.4 s (first landing 0.12 m ahead)
 zmp_offset_x_m: 0.02         # desired ZMP in the support sole (footsteps.yaml zmp_offset_x_m)
 swing_height_m: 0.02         # walking swing apex (footsteps.yaml)
+swing_profile: quintic       # x, y blend of the swing foot (nao_gait_nodes footsteps.swing_pose): quintic
+                             # (peak speed 1.875x the mean) | smooth_trapezoid (1/(1 - ramp); issue 8 i8a)
+swing_ramp_fraction: 0.25    # ASSUMPTION (footsteps.yaml's): smooth_trapezoid's (1 - cos) speed ramp share
 
 # --- support polygon and friction (eq. 15) ---
 polygon_margin_m: 0.01       # the sole outline (nao_v6_params.yaml `sole`) shrunk by this (stabilizer.yaml)
