@@ -266,3 +266,52 @@ def test_kinematic_dcm_matches_the_simulated_com_relative_to_the_sole():
         moved = max(moved, float(np.max(np.abs(v_true))))
     assert moved > 0.1                                  # the push really moved the CoM
     assert worst_c < 5e-4 and worst_v < 5e-3          # measured: 0.1 mm, 1.4 mm/s
+
+
+def _pushed_inputs():
+    from mode_planner_node.planner import PlannerInput
+    cur = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.9, T=0.3, mode="walk", zmp_from=np.array([0.02, 0.05]))
+    out = []
+    for t, push, period in ((0.94, [0.3, 0.1], 0), (1.0, [0.05, 0.35], 1), (1.08, [-0.2, -0.25], 2)):
+        out.append(PlannerInput(t_now=t, x0=np.array([[0.02, push[0]], [-0.03, push[1]]]), z=0.26, z_dot=0.0,
+                                tau_virt=np.zeros(2), current=cur, other_pose=np.array([0.0, 0.05]),
+                                v_des=np.zeros(2), period=period, T_next=0.3))
+    return out
+
+
+def test_cycle_cache_gives_identical_results():
+    """The within-cycle cache (A, B, cyclic factors, timeline skeleton) changes nothing, bit for bit,
+    in pushed cycles where timing and footsteps are both modified, for every mode."""
+    from mode_planner_node.planner import PlannerContext, evaluate_mode
+    on, off = PlannerContext.build({"cycle_cache": True}), PlannerContext.build({"cycle_cache": False})
+    modified = set()
+    for inp in _pushed_inputs():
+        for mode in ("walk", "run", "hop"):
+            a, b = evaluate_mode(inp, mode, on), evaluate_mode(inp, mode, off)
+            modified |= {k for k, v in a.modified.items() if v}
+            assert a.e_stability == b.e_stability and a.e_energy == b.e_energy
+            assert a.n_evaluations == b.n_evaluations
+            np.testing.assert_array_equal(a.alpha, b.alpha)
+            assert [(s.T, s.mode, tuple(s.pose)) for s in a.steps] == [(s.T, s.mode, tuple(s.pose)) for s in b.steps]
+            for f in ("t", "com", "com_vel", "zmp", "zmp_des", "dcm", "theta", "theta_d", "z_dd", "contact"):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{mode} {f}")
+    assert modified == {"timing", "footsteps"}             # the descent really ran on both variable sets
+
+
+def test_timeline_skeleton_is_the_pose_free_part():
+    from mode_planner_node.modes import timeline_skeleton, timing_key, with_poses
+    cfg = load_config()
+    lim = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.05, "toe_x": 0.1, "inner_y": -0.03, "outer_y": 0.04}
+    for mode in ("walk", "run", "hop"):
+        first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.9, T=0.3, mode="walk", zmp_from=np.array([0.02, 0.05]))
+        steps = nominal_steps(first, 4, [0.1, 0.0], ["walk", mode, mode, mode], lim, cfg)
+        moved = with_poses(steps, {1: steps[1].pose + [0.03, -0.01]}, {}, cfg)
+        assert timing_key(moved) == timing_key(steps)
+        sk = timeline_skeleton(steps, lim, 0.95, 0.26, 0.01, cfg)
+        for s in (steps, moved):
+            a = build_timeline(s, lim, 0.95, 0.26, 0.01, cfg, sole, np.array([0.0, 0.05]))
+            b = build_timeline(s, lim, 0.95, 0.26, 0.01, cfg, sole, np.array([0.0, 0.05]), skeleton=sk)
+            for f in ("t", "z", "z_dd", "p_des", "box_lo", "box_hi", "contact", "step_of", "k_start"):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{mode} {f}")
+            assert (a.z_end, a.v_end) == (b.z_end, b.v_end)

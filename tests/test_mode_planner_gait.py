@@ -158,3 +158,38 @@ def test_measured_footholds_place_the_support_where_fk_says():
     hip_y = LegKinematics().hip_y
     assert g.current.pose == pytest.approx([r0[0], r0[1] + 2 * hip_y * np.cos(0.1)], abs=1e-12)
     assert abs(g.current.pose[1] - l0[1]) > 1e-4        # not the planned place
+
+
+@pytest.mark.parametrize("profile", ["quintic", "smooth_trapezoid"])
+def test_swing_foot_follows_the_configured_profile(profile):
+    """The planner's swing foot x(ph) = x_from + s(ph) (x_to - x_from) with s the configured blend
+    (footsteps.swing_pose): x_from from one sample of a Plan predicts the next ones (the two
+    blends differ there by up to 4 mm: swapped, this test fails); a bad profile name is a clear error."""
+    from nao_gait_nodes.footsteps import smooth01, smooth_trapezoid01
+    ramp = 0.3
+    g = make_gait("mode_planner", {**OPEN_LOOP, "swing_profile": profile, "swing_ramp_fraction": ramp})
+    g.reset(_state(), np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0]))
+    g.set_command(0.2, 0.0, 0.0)
+    blend = smooth01 if profile == "quintic" else (lambda s: smooth_trapezoid01(s, ramp))
+    checked = 0
+    for k in range(90):
+        t = 0.02 * k
+        p = g.plan(t, _state(t))
+        if g._last is None:                                # standing before the first step
+            continue
+        s0, s1 = g._last.steps[0], g._last.steps[1]
+        if s0.ds_ratio is not None or s1.side == s0.side or abs(s1.pose[0] - s0.pose[0]) < 0.03:
+            continue                                       # the weight-shift first step; short steps
+        T_ds = g.cfg["double_support_ratio"] * s0.T
+        ph = (p.t_s - s0.t_start - T_ds) / (s0.T - T_ds)
+        k_in = np.nonzero((ph > 0.05) & (ph < 0.95) & (p.t_s < s0.t_end - 1e-9))[0]
+        if len(k_in) < 3:
+            continue
+        x = (p.l_sole if s1.side > 0 else p.r_sole)[:, 0]
+        f = blend(ph[k_in])
+        x_from = (x[k_in[0]] - f[0] * s1.pose[0]) / (1.0 - f[0])
+        np.testing.assert_allclose(x[k_in], x_from + f * (s1.pose[0] - x_from), atol=1e-9)
+        checked += 1
+    assert checked >= 3
+    with pytest.raises(ValueError, match="swing_profile"):
+        make_gait("mode_planner", {**OPEN_LOOP, "swing_profile": "cubic"})
