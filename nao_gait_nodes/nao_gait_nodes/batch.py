@@ -63,10 +63,12 @@ class WalkLog:
         return float(self.t[-1]) if len(self.t) else 0.0
 
 
-def _cop_world(sim) -> np.ndarray:
+def _cop_world(sim, wrenches=None) -> np.ndarray:
+    """The measured (FSR) centre of pressure in the world; ``wrenches``: the two feet's
+    ``sim.foot_wrench`` (left, right) if the caller has them already."""
     tot, acc = 0.0, np.zeros(2)
-    for side in ("left", "right"):
-        F, x, y = sim.foot_wrench(side)
+    for i, side in enumerate(("left", "right")):
+        F, x, y = sim.foot_wrench(side) if wrenches is None else wrenches[i]
         if F > 0:
             sx, sy, _, yaw = sim.sole_pose(side)
             c, s = math.cos(yaw), math.sin(yaw)
@@ -140,11 +142,12 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
         plan = None
         while changes and k >= changes[0][0]:          # a live command, as /cmd_vel gives it
             planner.set_command(*changes.pop(0)[1])
+        frame = sim.sensor_frame()                     # one read per step: nothing below moves the sim
         if k % n_sm == 0:                              # the 5 ms FSR stream (/sensors/fsr/cells_5ms)
-            fsr_5ms[k] = np.array(sim.sensor_frame().fsr, dtype=float)
+            fsr_5ms[k] = np.array(frame.fsr, dtype=float)
             fsr_5ms.pop(k - n_pl, None)
         if smt.is_planner_step(k):
-            plan = planner.plan(k * dt, robot_state(sim.sensor_frame(), fsr_history=fsr_history(fsr_5ms, k, n_sm, n_pl, dt)), pred)
+            plan = planner.plan(k * dt, robot_state(frame, fsr_history=fsr_history(fsr_5ms, k, n_sm, n_pl, dt)), pred)
         if k % n_sm == 0:
             ref, p = smt.tick(k, plan, stabilizer_state(stab))
             stab.set_reference(ref)
@@ -152,7 +155,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
                 pred = p
         if k == push_step:
             sim.apply_push(push["body"], np.asarray(push["force_N"], float), float(push["duration_s"]))
-        cmd_out = stab.update(sim.sensor_frame())
+        cmd_out = stab.update(frame)
         sim.set_targets(cmd_out.positions)
         sim.step(1)
         if k % every == 0:
@@ -166,7 +169,8 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["torso_rpy"].append([r, p, math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))])
             rows["com_ref"].append(ref.com.copy())
             rows["zmp_ref"].append(ref.zmp.copy())
-            rows["cop"].append(_cop_world(sim))
+            wrenches = (sim.foot_wrench("left"), sim.foot_wrench("right"))
+            rows["cop"].append(_cop_world(sim, wrenches))
             rows["l_sole"].append(sim.sole_pose("left"))
             rows["r_sole"].append(sim.sole_pose("right"))
             rows["l_sole_ref"].append(ref.l_sole.copy())
@@ -177,7 +181,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             rows["q_err"].append(cmd_out.positions - sim.joint_positions())
             rows["q_cmd"].append(cmd_out.positions)
             rows["joint_vel"].append(sim.joint_velocities())
-            rows["foot_force"].append([sim.foot_wrench("left")[0], sim.foot_wrench("right")[0]])
+            rows["foot_force"].append([wrenches[0][0], wrenches[1][0]])
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
                 if cfg["stop_on_fall"]:

@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import List, Optional, Tuple
 
 import numpy as np
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
 
@@ -50,8 +50,7 @@ def load_config(name: str, overrides: Optional[dict] = None) -> dict:
     path = CONFIG_DIR / f"{name}.yaml"
     if not path.is_file():
         raise ValueError(f"no config file {path}")
-    with open(path) as f:
-        cfg = yaml.safe_load(f) or {}
+    cfg = read_yaml(path) or {}
     if overrides:
         if not isinstance(overrides, dict):
             raise ValueError(f"config for {name} must be a dict, got {type(overrides).__name__}")

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Optional, Tuple
 
 import numpy as np
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 from nao_sim_bridge import contract
 from nao_gait_nodes.footsteps import load_config
@@ -169,8 +169,7 @@ class LegKinematics:
 
     def __init__(self, config: Optional[dict] = None):
         self.cfg = load_config("kinematics", config)
-        with open(_params_yaml(self.cfg["params_yaml"])) as f:
-            links = yaml.safe_load(f)["links"]
+        links = read_yaml(_params_yaml(self.cfg["params_yaml"]))["links"]
         self.hip_y = float(links["HipOffsetY"])
         self.hip_z = float(links["HipOffsetZ"])
         self.l1 = float(links["ThighLength"])

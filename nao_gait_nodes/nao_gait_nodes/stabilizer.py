@@ -33,7 +33,7 @@ import math
 from typing import Optional
 
 import numpy as np
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 from nao_sim_bridge import contract
 from nao_sim_bridge.controller import JointCommand, SensorFrame
@@ -113,8 +113,7 @@ class Stabilizer:
         if sx.shape != (2,) or sv.shape != (2,) or sa.shape != (2,):
             raise ValueError("kx_scale, kv_scale and axis_gain_scale must be [x, y]")
         self._kx, self._kv = self.k_x * sx * sa, self.k_v * sv * sa
-        with open(_params_yaml(self.kin.cfg["params_yaml"])) as f:
-            sole = yaml.safe_load(f)["sole"]
+        sole = read_yaml(_params_yaml(self.kin.cfg["params_yaml"]))["sole"]
         mg = float(c["polygon_margin_m"])
         # left-foot outline (x_min, x_max, y_min, y_max) in the sole frame; right mirrors y
         self.poly = {1: (sole["heel_x"] + mg, sole["toe_x"] - mg, sole["inner_y"] + mg, sole["outer_y"] - mg),

@@ -55,7 +55,7 @@ from typing import List, Optional
 
 import numpy as np
 
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 from nao_sim_bridge.contract import FSR_CELLS, FSR_CELLS_LEFT
 from nao_sim_bridge.model import PARAMS_YAML
@@ -71,8 +71,7 @@ def fsr_cell_lateral_m(foot_spacing_m: float) -> np.ndarray:
     """Lateral position y_i [m] of the 8 FSR cells (FSR_CELLS order) from the midline between the
     feet: the model's cell positions in the ankle frame (nao_v6_params.yaml ``fsr``, NAO_FACTS §4)
     plus ± half the foot spacing (left +, right −), the feet side by side."""
-    with open(PARAMS_YAML) as f:
-        cells = yaml.safe_load(f)["fsr"]
+    cells = read_yaml(PARAMS_YAML)["fsr"]
     half = 0.5 * float(foot_spacing_m)
     return np.array([float(cells[c][1]) + (half if i < N_LEFT_CELLS else -half)
                      for i, c in enumerate(FSR_CELLS)])

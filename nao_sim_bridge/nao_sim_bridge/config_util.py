@@ -4,14 +4,35 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Dict, Optional
 
+import copy
+import os
+
 import yaml
+
+#: libyaml's parser where PyYAML was built with it (the same SafeConstructor and resolver as
+#: yaml.safe_load, so the same Python objects; tests/test_batch_speed.py checks every config
+#: file of the packages), else PyYAML's pure-Python SafeLoader. The pure-Python parser took
+#: ~0.1 s of every batch run's set-up (14 files, nao_v6_params.yaml several times).
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_CACHE: Dict[tuple, Any] = {}
+
+
+def read_yaml(path: str | Path) -> Any:
+    """``yaml.safe_load`` of a file, parsed once per process per file version (path, mtime,
+    size) and returned as a deep copy (callers may change what they get)."""
+    path = os.fspath(path)
+    st = os.stat(path)
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+    if key not in _CACHE:
+        with open(path, "r", encoding="utf-8") as f:
+            _CACHE[key] = yaml.load(f, Loader=_SAFE_LOADER)
+    return copy.deepcopy(_CACHE[key])
 
 
 def load_yaml(path: str | Path) -> Dict[str, Any]:
     path = Path(path)
     try:
-        with open(path, "r", encoding="utf-8") as f:
-            data = yaml.safe_load(f)
+        data = read_yaml(path)
     except FileNotFoundError:
         raise ValueError(f"config file not found: {path}") from None
     except yaml.YAMLError as e:

@@ -35,7 +35,7 @@ from typing import Optional, Tuple
 
 import mujoco
 import numpy as np
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 from nao_sim_bridge import contract
 from nao_sim_bridge.controller import SensorFrame
@@ -47,8 +47,7 @@ SIDES = ("left", "right")
 
 
 def load_default_config() -> dict:
-    with open(CONFIG_PATH) as f:
-        return yaml.safe_load(f)
+    return read_yaml(CONFIG_PATH)
 
 
 def _merge_config(defaults: dict, user: Optional[dict], path: str = "") -> dict:
@@ -218,8 +217,7 @@ class NaoSim:
 
     def __init__(self, config: Optional[dict] = None):
         self.config = _merge_config(load_default_config(), config)
-        with open(PARAMS_YAML) as f:
-            self.params = yaml.safe_load(f)
+        self.params = read_yaml(PARAMS_YAML)
         m = self.model = mujoco.MjModel.from_xml_path(str(MODEL_XML))
         dt = float(self.config["timestep_s"])
         if not (math.isfinite(dt) and dt > 0):
@@ -266,6 +264,11 @@ class NaoSim:
         self._act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[i, 0]] for i in range(m.nu)])
         self._buf = np.zeros(m.nu)
         self._buf2 = np.zeros(m.nu)
+        # the torque-speed line of all servos in one (nu, 2) pass, laid out like
+        # actuator_forcerange: column 0 = 1 + w / vmax (lower bound), column 1 = 1 - w / vmax
+        self._line = np.zeros((m.nu, 2))
+        self._line_effort = np.stack([self._neg_effort, self._effort], axis=1)
+        self._slew_err = np.zeros(m.nu)
         self._slew_on = bool(self.config["setpoint_slew"])
         self._line_on = bool(self.config["motor_torque_speed"])
         self._stiffness = np.ones(m.nu)
@@ -290,6 +293,18 @@ class NaoSim:
         self._cells_t = {k: tuple(map(tuple, v.tolist())) for k, v in self._cells.items()}
         self.fsr_max_N = float(self.params["fsr_max_N"])
         self._newton_iters = 2
+        # the first Newton step of the cell split starts at (u, v) = (0.5, 0.5) for every sample:
+        # its residual base point and Jacobian are constants of the foot, formed once here by
+        # the same expressions (so every step computes the same floats as the plain loop)
+        self._newton0 = {k: self._newton_step_consts(v, 0.5, 0.5) for k, v in self._cells_t.items()}
+        # per-step reads through views made once (attribute access builds a new array each time)
+        d = self.data
+        self._v_contact = {sd: d.sensordata[self._s_contact[sd]] for sd in SIDES}
+        self._v_site_xmat = {sd: d.site_xmat[self._sole_site[sd]] for sd in SIDES}
+        self._v_site_xpos = {sd: d.site_xpos[self._sole_site[sd]] for sd in SIDES}
+        self._v_qpos, self._v_qvel, self._v_act_force = d.qpos, d.qvel, d.actuator_force
+        self._v_gyro, self._v_accel = d.sensordata[self._s_gyro], d.sensordata[self._s_accel]
+        self._v_quat = d.qpos[3:7]
 
         self._apply_contact_config()
         self._pushes: list = []
@@ -421,22 +436,21 @@ class NaoSim:
         m, d = self.model, self.data
         ctrl = d.ctrl
         fr = m.actuator_forcerange
+        qvel, act_dof = self._v_qvel, self._act_dof
         for _ in range(n):
             if self._line_on:
-                # tau_avail = effort * clip(1 -/+ w / vmax, 0, 1) (DC motor torque-speed line)
-                b, b2 = self._buf, self._buf2
-                np.take(d.qvel, self._act_dof, out=b)
+                # tau_avail = effort * clip(1 -/+ w / vmax, 0, 1) (DC motor torque-speed line):
+                # forcerange[:, 0] = -effort * clip(1 + w / vmax), forcerange[:, 1] = effort * clip(1 - w / vmax)
+                b, line = self._buf, self._line
+                np.take(qvel, act_dof, out=b)
                 b *= self._inv_vmax                      # w / vmax
-                np.subtract(1.0, b, out=b2)
-                np.minimum(b2, 1.0, out=b2)
-                np.maximum(b2, 0.0, out=b2)
-                np.multiply(b2, self._effort, out=fr[:, 1])
-                b += 1.0
-                np.minimum(b, 1.0, out=b)
-                np.maximum(b, 0.0, out=b)
-                np.multiply(b, self._neg_effort, out=fr[:, 0])
+                np.add(b, 1.0, out=line[:, 0])
+                np.subtract(1.0, b, out=line[:, 1])
+                np.minimum(line, 1.0, out=line)
+                np.maximum(line, 0.0, out=line)
+                np.multiply(line, self._line_effort, out=fr)
             if self._slewing:
-                err = self._targets - ctrl
+                err = np.subtract(self._targets, ctrl, out=self._slew_err)
                 np.minimum(err, self._vstep, out=err)
                 np.maximum(err, self._neg_vstep, out=err)
                 ctrl += err
@@ -474,20 +488,31 @@ class NaoSim:
     def contact_wrench(self, side: str) -> Tuple[float, float, float]:
         """Ground truth: (normal force N, CoP x, CoP y) of the sole-floor contact in the sole frame."""
         s = self._side(side)
-        d = self.data
-        fx, fy, fz_w, px, py, pz = d.sensordata[self._s_contact[s]].tolist()
-        i = self._sole_site[s]
-        R = d.site_xmat[i].tolist()          # row-major 3x3: columns are the sole axes
+        fx, fy, fz_w, px, py, pz = self._v_contact[s].tolist()
+        R = self._v_site_xmat[s].tolist()    # row-major 3x3: columns are the sole axes
         fz = fx * R[2] + fy * R[5] + fz_w * R[8]
         if fz <= 0.0:
             return 0.0, 0.0, 0.0
-        ox, oy, oz = d.site_xpos[i].tolist()
+        ox, oy, oz = self._v_site_xpos[s].tolist()
         dx, dy, dz = px - ox, py - oy, pz - oz
         return fz, dx * R[0] + dy * R[3] + dz * R[6], dx * R[1] + dy * R[4] + dz * R[7]
 
     def _cells_of(self, side: str) -> np.ndarray:
         """FSR cell forces of one foot (FL, FR, BL, BR) [N] (see :meth:`_cell_forces`)."""
         return np.array(self._cell_forces(side))
+
+    @staticmethod
+    def _newton_step_consts(cells, u: float, v: float) -> tuple:
+        """(qx, qy, aux, auy, avx, avy, det) of one Newton step of the inverse bilinear map at (u, v):
+        the map's point P(u, v), its Jacobian columns dP/du, dP/dv and their determinant."""
+        (flx, fly), (frx, fry), (blx, bly), (brx, bry) = cells
+        qx = (1 - u) * (1 - v) * brx + (1 - u) * v * blx + u * (1 - v) * frx + u * v * flx
+        qy = (1 - u) * (1 - v) * bry + (1 - u) * v * bly + u * (1 - v) * fry + u * v * fly
+        aux = (1 - v) * (frx - brx) + v * (flx - blx)
+        auy = (1 - v) * (fry - bry) + v * (fly - bly)
+        avx = (1 - u) * (blx - brx) + u * (flx - frx)
+        avy = (1 - u) * (bly - bry) + u * (fly - fry)
+        return qx, qy, aux, auy, avx, avy, aux * avy - avx * auy
 
     def _cell_forces(self, side: str) -> tuple:
         """FSR cell forces of one foot (FL, FR, BL, BR) [N] as floats.
@@ -505,20 +530,21 @@ class NaoSim:
         F, x, y = self.contact_wrench(side)
         if F <= 0.0:
             return (0.0, 0.0, 0.0, 0.0)
-        # scalar arithmetic: this runs every physics step in the bridge
-        (flx, fly), (frx, fry), (blx, bly), (brx, bry) = self._cells_t[side]
+        # scalar arithmetic: this runs every physics step in the bridge. The first step from
+        # the centre uses the foot's constants (_newton0), the others :meth:`_newton_step_consts`.
         u = v = 0.5
-        for _ in range(self._newton_iters):
-            qx = (1 - u) * (1 - v) * brx + (1 - u) * v * blx + u * (1 - v) * frx + u * v * flx
-            qy = (1 - u) * (1 - v) * bry + (1 - u) * v * bly + u * (1 - v) * fry + u * v * fly
-            aux = (1 - v) * (frx - brx) + v * (flx - blx)
-            auy = (1 - v) * (fry - bry) + v * (fly - bly)
-            avx = (1 - u) * (blx - brx) + u * (flx - frx)
-            avy = (1 - u) * (bly - bry) + u * (fly - fry)
-            det = aux * avy - avx * auy
+        if self._newton_iters > 0:
+            qx, qy, aux, auy, avx, avy, det = self._newton0[side]
             ex, ey = x - qx, y - qy
             u += (ex * avy - avx * ey) / det
             v += (aux * ey - ex * auy) / det
+        if self._newton_iters > 1:
+            cells = self._cells_t[side]
+            for _ in range(self._newton_iters - 1):
+                qx, qy, aux, auy, avx, avy, det = self._newton_step_consts(cells, u, v)
+                ex, ey = x - qx, y - qy
+                u += (ex * avy - avx * ey) / det
+                v += (aux * ey - ex * auy) / det
         u = min(max(u, 0.0), 1.0)
         v = min(max(v, 0.0), 1.0)
         fmax = self.fsr_max_N
@@ -555,12 +581,11 @@ class NaoSim:
 
     def sensor_frame(self) -> SensorFrame:
         """What the robot's sensors read now; torso_quat = torso orientation (ideal fused attitude)."""
-        d = self.data
-        return SensorFrame(t_s=float(d.time), joint_pos=d.qpos[self._qadr],
-                           joint_vel=d.qvel[self._dadr],
-                           joint_effort=d.actuator_force[self._effort_src],
-                           fsr=self.fsr(), gyro=d.sensordata[self._s_gyro].copy(),
-                           accel=d.sensordata[self._s_accel].copy(), torso_quat=d.qpos[3:7].copy())
+        return SensorFrame(t_s=float(self.data.time), joint_pos=self._v_qpos[self._qadr],
+                           joint_vel=self._v_qvel[self._dadr],
+                           joint_effort=self._v_act_force[self._effort_src],
+                           fsr=self.fsr(), gyro=self._v_gyro.copy(),
+                           accel=self._v_accel.copy(), torso_quat=self._v_quat.copy())
 
     def com(self) -> np.ndarray:
         """Whole-body CoM in the world [m] (as of the last step's forward pass)."""
