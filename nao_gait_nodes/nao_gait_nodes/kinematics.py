@@ -159,8 +159,12 @@ def _as_rot(R) -> tuple:
 
 def sole_in_torso_t(sole_xyzyaw, torso_pos, Rt) -> Tuple[tuple, tuple]:
     """sole_in_torso with the torso rotation Rt given as a 9-tuple; returns (3-tuple, 9-tuple)."""
-    x, y, z, yaw = (float(v) for v in sole_xyzyaw[:4])
-    tx, ty, tz = (float(v) for v in torso_pos[:3])
+    if type(sole_xyzyaw) is tuple and type(torso_pos) is tuple:     # the scalar core's own tuples
+        x, y, z, yaw = sole_xyzyaw[:4]
+        tx, ty, tz = torso_pos[:3]
+    else:
+        x, y, z, yaw = (float(v) for v in sole_xyzyaw[:4])
+        tx, ty, tz = (float(v) for v in torso_pos[:3])
     return mat_t_vec(Rt, (x - tx, y - ty, z - tz)), mat_t_rot_z(Rt, yaw)
 
 

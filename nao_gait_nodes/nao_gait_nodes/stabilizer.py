@@ -53,7 +53,7 @@ def _floats(x) -> list:
 
 def quat_to_rp(q) -> tuple:
     """Roll and pitch (ZYX Euler) of a wxyz quaternion."""
-    w, x, y, z = map(float, q)
+    w, x, y, z = _floats(q)
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
     return roll, pitch
@@ -293,7 +293,7 @@ class Stabilizer:
         r = self._r
         a = self._alpha
         g = self._gyro
-        gx, gy, gz = map(float, frame.gyro)
+        gx, gy, gz = _floats(frame.gyro)
         self._gyro = g = (g[0] + a * (gx - g[0]), g[1] + a * (gy - g[1]), g[2] + a * (gz - g[2]))
         roll, pitch = quat_to_rp(frame.torso_quat)
         q_meas = None

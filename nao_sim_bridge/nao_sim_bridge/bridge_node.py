@@ -140,6 +140,7 @@ class BridgeNode(Node):
         contract_subscription(self, "/joint_stiffness", self._on_joint_stiffness)
         contract_subscription(self, "/push", self._on_push)
         self._answered_ns = -1
+        self._served_at_step = -1      # step whose lockstep wait already spun the executor
         self._reference_from_msg = None
         # contract keys are the root-namespace names; a relative value names the same topic
         self._wait_topic = "/" + p["lockstep_wait_topic"].lstrip("/") if p["lockstep_wait_topic"] else ""
@@ -312,7 +313,7 @@ class BridgeNode(Node):
         js.set("effort", f.joint_effort)
         imu = self.t_imu
         imu.set_stamp(*stamp)
-        imu.set_floats(self._imu_fields, [*f.torso_quat, *f.gyro, *f.accel])
+        imu.set_floats(self._imu_fields, f.torso_quat.tolist() + f.gyro.tolist() + f.accel.tolist())
         cells = f.fsr
         fsr_bytes = {}
         for side, msg in self.t_fsr.items():
@@ -347,7 +348,7 @@ class BridgeNode(Node):
         v_body = _quat_matrix(quat).T @ np.asarray(v_world, float)
         o = self.t_odom
         o.set_stamp(*stamp)
-        o.set_floats(self._odom_fields, [*pos, *quat, *v_body, *w_body])
+        o.set_floats(self._odom_fields, pos.tolist() + quat.tolist() + v_body.tolist() + w_body.tolist())
         self._publish("/ground_truth/odom", o.bytes())
         c = self.t_com
         c.set_stamp(*stamp)
@@ -526,6 +527,7 @@ class BridgeNode(Node):
         resend_at = now + self.p["lockstep_resend_s"]
         while self._answered_ns < ns:
             self.executor.spin_once(timeout_sec=0.05)
+            self._served_at_step = self.core.step_index
             if not running() or self._reset_pending:
                 return
             now = time.monotonic()
@@ -627,7 +629,9 @@ class BridgeNode(Node):
             k = self.core.step_index
             if k % mid == 0:
                 now = time.monotonic()
-                if not realtime:
+                if not realtime and self._served_at_step != k:
+                    # serve commands and services; skipped where the lockstep wait of this very
+                    # step has just spun (each spin_once releases the GIL: 0.1-1.5 ms on a loaded core)
                     ex.spin_once(timeout_sec=0)
                 if realtime:
                     rtf = self.p["real_time_factor"]
