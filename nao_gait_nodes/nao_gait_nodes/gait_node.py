@@ -257,7 +257,7 @@ class GaitNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(GaitNode)
+    return run_node(GaitNode, executor="events")
 
 
 if __name__ == "__main__":

@@ -205,7 +205,7 @@ class StateManagerNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(StateManagerNode)
+    return run_node(StateManagerNode, executor="events")
 
 
 if __name__ == "__main__":

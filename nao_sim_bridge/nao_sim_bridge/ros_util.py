@@ -225,8 +225,10 @@ def spin_until_stopped(executor) -> None:
 def make_executor(kind: str = "single"):
     """An rclpy executor: ``single`` (SingleThreadedExecutor) or ``events`` (rclpy's
     EventsExecutor: callbacks dispatched from middleware events, so ``spin_once`` does not
-    rebuild a wait set on every call, as the SingleThreadedExecutor does, about 1 ms here;
-    this rclpy build's EventsExecutor fires no timers, so only timer-free nodes use it)."""
+    rebuild a wait set on every call, as the SingleThreadedExecutor does, about 1 ms here).
+    Wall-clock timers fire on it too (measured: a 50 ms timer fired 10 times in 0.5 s of
+    ``spin_once`` calls), so the bridge and the two tier nodes use it; the recorder picks its
+    executor by config."""
     if kind == "events":
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
