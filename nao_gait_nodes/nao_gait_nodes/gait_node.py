@@ -26,6 +26,7 @@ from nao_sim_bridge.config_util import config_path, package_config, parameter_co
 from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
 from . import trajectory_codec as tc
+from .plan_cdr import plan_to_cdr
 from nao_sim_bridge import contract
 from nao_sim_bridge.validation import (CycleWindow, check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
                                        load_limits)
@@ -103,7 +104,7 @@ class GaitNode(Node):
         self.predicted = {}     # step -> prediction dict
         self.started = False
         self.last_k = -1        # last sample planned
-        self.last_plan = None   # its message, repeated if the sample is resent
+        self.last_plan = None   # its serialized message, repeated if the sample is resent
         self.waiting_since = None
 
     def _on_event(self, msg) -> None:
@@ -243,12 +244,13 @@ class GaitNode(Node):
             except ValueError as e:
                 self.diag.reject("plan", e)
                 continue
-            self.last_plan = tc.plan_to_msg(plan, frame.t_s)
+            # the bytes of tc.plan_to_msg's message, written without building it (plan_cdr.py)
+            self.last_plan = plan_to_cdr(plan, frame.t_s)
             self.pub_plan.publish(self.last_plan)
             self.after_plan(frame.t_s)
             self.diag.cycle(time.perf_counter() - t0)
             if self.pub_markers is not None:
-                self.pub_markers.publish(self._markers(plan, self.last_plan.header.stamp))
+                self.pub_markers.publish(self._markers(plan, tc.time_msg(frame.t_s)))
         self.diag.maybe_publish()
 
 
