@@ -73,8 +73,8 @@ class _Template:
         if any(b not in where for b in bits):
             raise ValueError("plan_cdr: a float64 field of the plan layout was not found")
         self.index = np.array([where[b] for b in bits], dtype=np.intp)
-        self.stamp_off = tc_find(blob, struct.pack("<iI", *_STAMP_MARK))
-        self.dur_off = [tc_find(blob, struct.pack("<iI", 0x1A000000 + i, 0x0E000000 + i)) for i in range(n)]
+        self.stamp_off = _find_stamp(blob, struct.pack("<iI", *_STAMP_MARK))
+        self.dur_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + i, 0x0E000000 + i)) for i in range(n)]
         buf = bytearray(blob)
         mask = _data_bytes(msg)
         buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
@@ -87,7 +87,7 @@ class _Template:
         self.values = np.zeros((n, _PER_POINT))
 
 
-def tc_find(blob: bytes, pattern: bytes) -> int:
+def _find_stamp(blob: bytes, pattern: bytes) -> int:
     i = blob.find(pattern)
     if i < 0 or blob.find(pattern, i + 1) >= 0:
         raise ValueError("plan_cdr: cannot locate a time stamp uniquely in the serialized plan")
