@@ -137,6 +137,31 @@ def test_timeline_heights_per_mode():
         assert sides == ([-1, -1, -1, -1] if mode == "hop" else [-1, 1, -1, 1])
 
 
+def test_timeline_height_acceleration_is_bounded_late_in_a_jump_step():
+    """A hop step planned 20 ms before its flight from a CoM 3 cm low: the two-piece height would ask
+    ~(0.03 m)/(0.01 s)^2 of the legs; with max_height_accel_mps2 the support z_dd stays inside it."""
+    cfg = load_config()
+    lims = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.055, "toe_x": 0.1, "inner_y": -0.039, "outer_y": 0.052}
+    first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.0, T=0.2, mode="hop", zmp_from=np.zeros(2))
+    steps = nominal_steps(first, 3, (0, 0), ["hop"] * 3, lims, cfg, [0.2] * 3)
+    t_now = 0.2 - lims["hop"].flight_s - 0.02
+    zmax = cfg["max_height_accel_mps2"]
+    tl = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, cfg, sole, np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl.z_dd[tl.contact != 0])) == pytest.approx(zmax)
+    tl0 = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, {**cfg, "max_height_accel_mps2": None}, sole,
+                         np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl0.z_dd[tl0.contact != 0])) > 10 * zmax      # unbounded before
+
+
+def test_swing_reach_box():
+    from mode_planner_node.planner import swing_reach_box
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.01, -0.05], 0.02)
+    assert lo == pytest.approx([0.0, -0.07]) and hi == pytest.approx([0.03, -0.03])
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.2, -0.05], 0.02)   # out of reach: nearest point
+    assert lo == pytest.approx([0.08, -0.07]) and hi == pytest.approx([0.08, -0.03])
+
+
 def test_two_piece_height_exact():
     a1, a2 = two_piece_height(0.25, -0.1, 0.26, 0.2, 0.2)
     h = 0.1
@@ -212,3 +237,32 @@ def test_energy_and_weighted_product_eq22_23():
     sel, _ = rank({"walk": (1.0, 0.0), "run": (0.5, 0.0), "hop": (2.0, 0.0)}, ["walk", "run", "hop"], 1, 0.0, 1e-9,
                   current="walk", switch_margin=0.2)
     assert sel == "run"
+
+
+def test_kinematic_dcm_matches_the_simulated_com_relative_to_the_sole():
+    """state_estimation.KinematicDcm (encoders + IMU attitude + gyro through the model) against
+    MuJoCo's own CoM and CoM velocity, relative to the left sole, while a lateral torso push makes
+    the robot roll on its feet (so the torso's orientation and rate matter)."""
+    from nao_gait_nodes.stabilizer import quat_to_rp
+    from nao_sim_bridge.sim import NaoSim
+    from mode_planner_node.state_estimation import KinematicDcm
+    sim = NaoSim()
+    sim.reset("standing")
+    q = sim.keyframe_positions("standing")
+    kd = KinematicDcm()
+    sim.apply_push("torso", np.array([0.0, 20.0, 0.0]), 0.1)
+    worst_c, worst_v, moved = 0.0, 0.0, 0.0
+    for _ in range(8):
+        sim.set_targets(q)
+        sim.step(int(round(0.02 / sim.dt)))
+        f = sim.sensor_frame()
+        roll, pitch = quat_to_rp(f.torso_quat)
+        c, v = kd.relative(f.joint_pos, f.joint_vel, roll, pitch, f.gyro, +1)
+        sole = np.array(sim.sole_pose("left"))[:2]
+        c_true = sim.com()[:2] - sole
+        v_true = sim.com_velocity()[:2]              # the left sole stays on the floor
+        worst_c = max(worst_c, float(np.max(np.abs(c - c_true))))
+        worst_v = max(worst_v, float(np.max(np.abs(v - v_true))))
+        moved = max(moved, float(np.max(np.abs(v_true))))
+    assert moved > 0.1                                  # the push really moved the CoM
+    assert worst_c < 5e-4 and worst_v < 5e-3          # measured: 0.1 mm, 1.4 mm/s
