@@ -39,3 +39,54 @@ def test_plan_to_cdr_is_the_wire_form_of_plan_to_msg():
         plan.dcm[0, 1] = np.nan          # NaN fields travel bit for bit
         got = plan_to_cdr(plan, t_ans)
         assert got == wire(tc.plan_to_msg(plan, t_ans)), (n, full)
+
+
+def _same_plan(a, b) -> bool:
+    for f in ("t_s", "com", "zmp", "dcm", "l_sole", "r_sole", "support", "torso_pitch", "com_vel", "zmp_ref",
+              "ankle_offset", "flight"):
+        x, y = getattr(a, f), getattr(b, f)
+        if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y, equal_nan=True)):
+            return False
+    return True
+
+
+def _valid_plan(rng, n, full=True):
+    p = _plan(rng, n, full)
+    p.com[:] = 0.1 * p.com
+    p.l_sole[:] = 0.1 * p.l_sole
+    p.r_sole[:] = 0.1 * p.r_sole
+    p.support[:] = np.clip(p.support, -1, 1)
+    return p
+
+
+def test_plan_from_cdr_equals_plan_from_msg_or_declines():
+    import pytest
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from nao_gait_nodes.plan_cdr import NotPlain, plan_from_cdr
+    rng = np.random.default_rng(5)
+    for n, full in ((44, True), (44, False), (2, True), (1, False)):
+        plan = _valid_plan(rng, n, full)
+        data = plan_to_cdr(plan, 1.234)
+        stamp, fast = plan_from_cdr(data)
+        slow = tc.plan_from_msg(deserialize_message(data, MultiDOFJointTrajectory))
+        assert _same_plan(fast, slow)
+        assert (stamp.header.stamp.sec, stamp.header.stamp.nanosec) == (1, 234_000_000)
+    # what plan_from_msg rejects, plan_from_cdr declines (the node then takes the ordinary path)
+    bad = []
+    p = _valid_plan(rng, 44); p.com[3, 0] = np.nan; bad.append(p)               # NaN in a required field
+    p = _valid_plan(rng, 44); p.l_sole[0, 0] = 1e3; bad.append(p)               # beyond position_abs_max_m
+    p = _valid_plan(rng, 44); p.support[5] = 2.0; bad.append(p)                 # support outside [-1, 1]
+    p = _valid_plan(rng, 44); p.t_s[7] = p.t_s[6]; bad.append(p)                # times not increasing
+    p = _valid_plan(rng, 44, False); p.com_vel = np.zeros((44, 3)); p.com_vel[0, 0] = np.nan; bad.append(p)
+    for p in bad:
+        data = plan_to_cdr(p, 1.234)
+        with pytest.raises(ValueError):
+            tc.plan_from_msg(deserialize_message(data, MultiDOFJointTrajectory))
+        with pytest.raises(NotPlain):
+            plan_from_cdr(data)
+    p = _valid_plan(rng, 44)                                                    # stamp far from the samples
+    with pytest.raises(NotPlain):
+        plan_from_cdr(plan_to_cdr(p, 20.0))
+    with pytest.raises(NotPlain):                                               # another message entirely
+        plan_from_cdr(plan_to_cdr(p, 1.234)[:-20])

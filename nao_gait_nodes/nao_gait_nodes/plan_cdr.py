@@ -146,3 +146,124 @@ def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
     struct.pack_into("<iI", buf, t.stamp_off, st.sec, st.nanosec)
     t.f64[t.index] = V.ravel()
     return bytes(buf)
+
+
+# ---------------------------------------------------------------- decoding (the state manager)
+class NotPlain(Exception):
+    """The bytes are not a clean plan in the plain layout: decode them the ordinary way
+    (``deserialize_message`` + ``trajectory_codec.plan_from_msg``), which also gives the reason."""
+
+
+class _Stamp:
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, sec: int, nanosec: int):
+        self.sec, self.nanosec = sec, nanosec
+
+
+class StampOnly:
+    """What ``node_util.step_index`` reads of a message: ``header.stamp``."""
+
+    def __init__(self, sec: int, nanosec: int):
+        self.header = self
+        self.stamp = _Stamp(sec, nanosec)
+
+
+_NAMES_CDR = None
+#: column order of validation.check_trajectory's rows from the CDR's per-frame float64 block
+#: (translation x y z, rotation x y z w, then the twist's linear x y z, angular x y z)
+_ROW_COLS = np.array([0, 1, 2, 6, 3, 4, 5])
+
+
+def _names_bytes() -> bytes:
+    out = bytearray(struct.pack("<I", _NF))
+    for name in PLAN_FRAMES:
+        while len(out) % 4:
+            out.append(0)
+        b = name.encode() + b"\x00"
+        out += struct.pack("<I", len(b)) + b
+    return bytes(out)
+
+
+def plan_from_cdr(data: bytes):
+    """(StampOnly, Plan) from the wire bytes of a ``/gait/plan`` message, with the checks of
+    ``trajectory_codec.plan_from_msg`` (the same validation functions on the same float64 values);
+    raises :class:`NotPlain` for anything else (another layout, accelerations, a failed check)."""
+    from nao_sim_bridge.validation import _check_block, check_plan_arrays, check_support
+    global _NAMES_CDR
+    if _NAMES_CDR is None:
+        _NAMES_CDR = _names_bytes()
+    try:
+        if data[:2] != b"\x00\x01":
+            raise NotPlain("not little-endian CDR")
+        sec, nsec = struct.unpack_from("<iI", data, 4)
+        (flen,) = struct.unpack_from("<I", data, 12)
+        pos = 16 + flen                                    # frame_id (not checked by the codec either)
+        pos = 4 + -(-(pos - 4) // 4) * 4
+        nb = len(_NAMES_CDR)
+        if data[pos:pos + nb] != _NAMES_CDR:
+            raise NotPlain("joint_names")
+        pos += nb
+        pos = 4 + -(-(pos - 4) // 4) * 4
+        (n,) = struct.unpack_from("<I", data, pos)
+        pos += 4
+        if not 1 <= n <= int(tc.LIMITS["trajectory_points_max"]):
+            raise NotPlain("point count")
+        tf = np.empty((n, _NF * 7))
+        vel = np.empty((n, _NF * 6))
+        for i in range(n):
+            pos = 4 + -(-(pos - 4) // 4) * 4
+            (ntf,) = struct.unpack_from("<I", data, pos)
+            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            if ntf != _NF:
+                raise NotPlain("transforms")
+            tf[i] = np.frombuffer(data, "<f8", _NF * 7, pos)
+            pos += _NF * 56
+            (nv,) = struct.unpack_from("<I", data, pos)
+            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            if nv != _NF:
+                raise NotPlain("velocities")
+            vel[i] = np.frombuffer(data, "<f8", _NF * 6, pos)
+            pos += _NF * 48
+            (na,) = struct.unpack_from("<I", data, pos)
+            if na != 0:
+                raise NotPlain("accelerations")
+            pos += 4 + 8                                   # + time_from_start (not read by the codec)
+        if pos > len(data) or len(data) - pos >= 8:
+            raise NotPlain("length")
+    except (struct.error, ValueError):                    # ValueError: np.frombuffer past the end
+        raise NotPlain("truncated") from None
+    # validation.check_trajectory's rows: (point, frame) x (translation, rotation w x y z, linear, angular)
+    rows = np.empty((n * _NF, 13))
+    rows[:, :7] = tf.reshape(n * _NF, 7)[:, _ROW_COLS]
+    rows[:, 7:] = vel.reshape(n * _NF, 6)
+    lim = tc.LIMITS
+    bounds = np.array([lim["position_abs_max_m"]] * 3 + [1.0 + 1e-9] * 4 + [lim["velocity_abs_max"]] * 6,
+                      dtype=float)
+    R = rows.reshape(n, _NF, 13)
+    ph, cm = R[:, _I["phase"]], R[:, _I["com"]]
+    sup, pitch, t, flight = ph[:, 0].copy(), ph[:, 7].copy(), ph[:, 8].copy(), ph[:, 9].copy()
+    ankle = ph[:, 10:12].copy()
+    com, com_vel = cm[:, 0:3].copy(), cm[:, 7:10].copy()
+    zmp, zmp_ref, dcm = (R[:, _I[k], 0:2].copy() for k in ("zmp", "zmp_ref", "dcm"))
+    l = np.concatenate([R[:, _I["l_sole"], 0:3], ph[:, 1:2]], axis=1)
+    r = np.concatenate([R[:, _I["r_sole"], 0:3], ph[:, 2:3]], axis=1)
+    try:
+        _check_block(rows, bounds, True, PLAN_FRAMES, ("translation",) * 3 + ("rotation",) * 4 + ("velocity",) * 6)
+        check_plan_arrays({"com": com, "l_sole": l, "r_sole": r, "zmp": zmp, "support": sup,
+                           "torso_pitch": pitch, "sample time": t, "flight": flight},
+                          {"com velocity": com_vel, "zmp_ref": zmp_ref, "dcm": dcm, "ankle_offset": ankle})
+        check_support(sup)
+        stamp = StampOnly(sec, nsec)
+        from nao_sim_bridge.validation import stamp_ns as valid_stamp_ns
+        t_stamp = valid_stamp_ns(stamp) * 1e-9
+    except ValueError:
+        raise NotPlain("a check failed") from None
+    if n > 1 and np.any(np.diff(t) <= 0):
+        raise NotPlain("times")
+    horizon = float(lim["trajectory_horizon_max_s"])
+    if abs(t[0] - t_stamp) > horizon or abs(t[-1] - t_stamp) > horizon:
+        raise NotPlain("stamp window")
+    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
+                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
+                       flight=flight if np.any(flight != 0) else None)

@@ -21,7 +21,11 @@ from rclpy.node import Node
 from nao_sim_bridge.config_util import config_path, package_config, parameter_comments
 from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subscription
 
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
 from . import trajectory_codec as tc
+from .plan_cdr import NotPlain, plan_from_cdr
 from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, step_index
 from .tiers import StateManagerTier
 
@@ -56,7 +60,8 @@ class StateManagerNode(Node):
         self._reset_state()
         self.reset_seen = 0    # the bridge's start is reset 0
         # listen before announcing the answer topic: the bridge starts once it sees a publisher
-        contract_subscription(self, "/gait/plan", self._on_plan)
+        # the plan as bytes: plan_cdr decodes the plain layout without building message objects
+        contract_subscription(self, "/gait/plan", self._on_plan, raw=True)
         contract_subscription(self, "/stabilizer/state", self._on_tick)
         contract_subscription(self, "/events", self._on_event)
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
@@ -109,13 +114,17 @@ class StateManagerNode(Node):
         self._process(skip_plan_for=w[0])
 
 
-    def _on_plan(self, msg) -> None:
+    def _on_plan(self, data: bytes) -> None:
         try:
+            try:      # the plain layout, checked as plan_from_msg checks it (plan_cdr.py)
+                msg, plan = plan_from_cdr(data)
+            except NotPlain:   # anything else: the message objects, which also give the reason
+                msg, plan = deserialize_message(data, MultiDOFJointTrajectory), None
             k = step_index(msg, self.dt_ns, self.last_k, self._windows["/gait/plan"])
             if self.last_k >= 0 and k < self.last_k - self.window_steps:
                 raise tc.Rejected("stamp_out_of_window", f"plan for t={k * self.dt_ns * 1e-9:.6f} s is "
                                   f"older than the window before the last cycle")
-            self.plans[k] = tc.plan_from_msg(msg)
+            self.plans[k] = plan if plan is not None else tc.plan_from_msg(msg)
         except ValueError as e:
             self.diag.reject("/gait/plan", e)
             return

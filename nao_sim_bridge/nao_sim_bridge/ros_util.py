@@ -37,9 +37,10 @@ def contract_publisher(node, name: str):
     return node.create_publisher(msg_class(t.type), t.node_name, qos_profile(t.qos))
 
 
-def contract_subscription(node, name: str, callback):
+def contract_subscription(node, name: str, callback, raw: bool = False):
+    """A subscription with the contract's type and QoS; ``raw``: the callback gets the serialized bytes."""
     t: Topic = topic(name)
-    return node.create_subscription(msg_class(t.type), t.node_name, callback, qos_profile(t.qos))
+    return node.create_subscription(msg_class(t.type), t.node_name, callback, qos_profile(t.qos), raw=raw)
 
 
 def stamp_from_seconds(t_s: float):
