@@ -37,9 +37,10 @@ def contract_publisher(node, name: str):
     return node.create_publisher(msg_class(t.type), t.node_name, qos_profile(t.qos))
 
 
-def contract_subscription(node, name: str, callback):
+def contract_subscription(node, name: str, callback, raw: bool = False):
+    """A subscription with the contract's type and QoS; ``raw``: the callback gets the serialized bytes."""
     t: Topic = topic(name)
-    return node.create_subscription(msg_class(t.type), t.node_name, callback, qos_profile(t.qos))
+    return node.create_subscription(msg_class(t.type), t.node_name, callback, qos_profile(t.qos), raw=raw)
 
 
 def stamp_from_seconds(t_s: float):
@@ -225,8 +226,10 @@ def spin_until_stopped(executor) -> None:
 def make_executor(kind: str = "single"):
     """An rclpy executor: ``single`` (SingleThreadedExecutor) or ``events`` (rclpy's
     EventsExecutor: callbacks dispatched from middleware events, so ``spin_once`` does not
-    rebuild a wait set on every call, as the SingleThreadedExecutor does, about 1 ms here;
-    this rclpy build's EventsExecutor fires no timers, so only timer-free nodes use it)."""
+    rebuild a wait set on every call, as the SingleThreadedExecutor does, about 1 ms here).
+    Wall-clock timers fire on it too (measured: a 50 ms timer fired 10 times in 0.5 s of
+    ``spin_once`` calls), so the bridge and the two tier nodes use it; the recorder picks its
+    executor by config."""
     if kind == "events":
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
