@@ -130,14 +130,21 @@ def test_two_namespaced_bridges_run_side_by_side(ros_domain, procs):
         za = probe.messages["/nao_a/ground_truth/odom"][-1].pose.pose.position.z
         zb = probe.messages["/nao_b/ground_truth/odom"][-1].pose.pose.position.z
         assert za > zb + 0.02, (za, zb)      # two robots: standing and crouching
+        # DDS discovery of the other endpoints and of the node names may lag the first
+        # messages (seen under load): wait for the graph view, then check what it holds
+        want_topics = {f"{ns}/{t}" for ns in ("/nao_a", "/nao_b")
+                       for t in ("joint_states_5ms", "gait/reference")} | {"/clock", "/diagnostics"}
+        want_nodes = {("nao_sim_bridge", "/nao_a"), ("nao_sim_bridge", "/nao_b")}
+
+        def graph_seen():
+            return (want_topics <= set(dict(probe.node.get_topic_names_and_types()))
+                    and want_nodes <= set(probe.node.get_node_names_and_namespaces()))
+        assert probe.spin_until(graph_seen, 30), (
+            sorted(dict(probe.node.get_topic_names_and_types())),
+            probe.node.get_node_names_and_namespaces())
         names = dict(probe.node.get_topic_names_and_types())
-        for ns in ("/nao_a", "/nao_b"):
-            assert f"{ns}/joint_states_5ms" in names and f"{ns}/gait/reference" in names
         assert "/joint_states_5ms" not in names and not probe.messages["/ground_truth/odom"]
-        assert "/clock" in names and "/diagnostics" in names
         assert probe.call(Trigger, "/nao_b/sim/reset", Trigger.Request()).success
-        nodes = {(n, s) for n, s in probe.node.get_node_names_and_namespaces()}
-        assert {("nao_sim_bridge", "/nao_a"), ("nao_sim_bridge", "/nao_b")} <= nodes
     finally:
         probe.close()
 
