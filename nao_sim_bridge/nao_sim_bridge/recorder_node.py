@@ -240,8 +240,7 @@ def run(argv: Optional[List[str]] = None, prog: str = "recorder") -> int:
         executor.add_node(node)
         node.get_logger().info(f"Recording to '{writer.path}' ({executor_kind} executor)")
         # spin_once in a loop, with discovery and the duration limit between the
-        # calls: the same loop for both executors (the EventsExecutor of this
-        # rclpy build fires no timers).
+        # calls: one loop for both executors, so neither depends on executor timers.
         poll_s = float(cfg["spin_poll_s"])
         period_s = float(cfg["discovery_period_s"])
         t_end = time.monotonic() + a.max_duration if a.max_duration > 0 else None
