@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Optional, Tuple
 
 import numpy as np
-import yaml
+from nao_sim_bridge.config_util import read_yaml
 
 from nao_sim_bridge import contract
 from nao_gait_nodes.footsteps import load_config
@@ -159,8 +159,12 @@ def _as_rot(R) -> tuple:
 
 def sole_in_torso_t(sole_xyzyaw, torso_pos, Rt) -> Tuple[tuple, tuple]:
     """sole_in_torso with the torso rotation Rt given as a 9-tuple; returns (3-tuple, 9-tuple)."""
-    x, y, z, yaw = (float(v) for v in sole_xyzyaw[:4])
-    tx, ty, tz = (float(v) for v in torso_pos[:3])
+    if type(sole_xyzyaw) is tuple and type(torso_pos) is tuple:     # the scalar core's own tuples
+        x, y, z, yaw = sole_xyzyaw[:4]
+        tx, ty, tz = torso_pos[:3]
+    else:
+        x, y, z, yaw = (float(v) for v in sole_xyzyaw[:4])
+        tx, ty, tz = (float(v) for v in torso_pos[:3])
     return mat_t_vec(Rt, (x - tx, y - ty, z - tz)), mat_t_rot_z(Rt, yaw)
 
 
@@ -169,8 +173,7 @@ class LegKinematics:
 
     def __init__(self, config: Optional[dict] = None):
         self.cfg = load_config("kinematics", config)
-        with open(_params_yaml(self.cfg["params_yaml"])) as f:
-            links = yaml.safe_load(f)["links"]
+        links = read_yaml(_params_yaml(self.cfg["params_yaml"]))["links"]
         self.hip_y = float(links["HipOffsetY"])
         self.hip_z = float(links["HipOffsetZ"])
         self.l1 = float(links["ThighLength"])
