@@ -137,6 +137,31 @@ def test_timeline_heights_per_mode():
         assert sides == ([-1, -1, -1, -1] if mode == "hop" else [-1, 1, -1, 1])
 
 
+def test_timeline_height_acceleration_is_bounded_late_in_a_jump_step():
+    """A hop step planned 20 ms before its flight from a CoM 3 cm low: the two-piece height would ask
+    ~(0.03 m)/(0.01 s)^2 of the legs; with max_height_accel_mps2 the support z_dd stays inside it."""
+    cfg = load_config()
+    lims = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.055, "toe_x": 0.1, "inner_y": -0.039, "outer_y": 0.052}
+    first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.0, T=0.2, mode="hop", zmp_from=np.zeros(2))
+    steps = nominal_steps(first, 3, (0, 0), ["hop"] * 3, lims, cfg, [0.2] * 3)
+    t_now = 0.2 - lims["hop"].flight_s - 0.02
+    zmax = cfg["max_height_accel_mps2"]
+    tl = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, cfg, sole, np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl.z_dd[tl.contact != 0])) == pytest.approx(zmax)
+    tl0 = build_timeline(steps, lims, t_now, Z0 - 0.03, 0.0, {**cfg, "max_height_accel_mps2": None}, sole,
+                         np.array([0.0, 0.05]))
+    assert np.max(np.abs(tl0.z_dd[tl0.contact != 0])) > 10 * zmax      # unbounded before
+
+
+def test_swing_reach_box():
+    from mode_planner_node.planner import swing_reach_box
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.01, -0.05], 0.02)
+    assert lo == pytest.approx([0.0, -0.07]) and hi == pytest.approx([0.03, -0.03])
+    lo, hi = swing_reach_box([0.0, -0.1], [0.08, 0.0], [0.2, -0.05], 0.02)   # out of reach: nearest point
+    assert lo == pytest.approx([0.08, -0.07]) and hi == pytest.approx([0.08, -0.03])
+
+
 def test_two_piece_height_exact():
     a1, a2 = two_piece_height(0.25, -0.1, 0.26, 0.2, 0.2)
     h = 0.1
@@ -212,3 +237,81 @@ def test_energy_and_weighted_product_eq22_23():
     sel, _ = rank({"walk": (1.0, 0.0), "run": (0.5, 0.0), "hop": (2.0, 0.0)}, ["walk", "run", "hop"], 1, 0.0, 1e-9,
                   current="walk", switch_margin=0.2)
     assert sel == "run"
+
+
+def test_kinematic_dcm_matches_the_simulated_com_relative_to_the_sole():
+    """state_estimation.KinematicDcm (encoders + IMU attitude + gyro through the model) against
+    MuJoCo's own CoM and CoM velocity, relative to the left sole, while a lateral torso push makes
+    the robot roll on its feet (so the torso's orientation and rate matter)."""
+    from nao_gait_nodes.stabilizer import quat_to_rp
+    from nao_sim_bridge.sim import NaoSim
+    from mode_planner_node.state_estimation import KinematicDcm
+    sim = NaoSim()
+    sim.reset("standing")
+    q = sim.keyframe_positions("standing")
+    kd = KinematicDcm()
+    sim.apply_push("torso", np.array([0.0, 20.0, 0.0]), 0.1)
+    worst_c, worst_v, moved = 0.0, 0.0, 0.0
+    for _ in range(8):
+        sim.set_targets(q)
+        sim.step(int(round(0.02 / sim.dt)))
+        f = sim.sensor_frame()
+        roll, pitch = quat_to_rp(f.torso_quat)
+        c, v = kd.relative(f.joint_pos, f.joint_vel, roll, pitch, f.gyro, +1)
+        sole = np.array(sim.sole_pose("left"))[:2]
+        c_true = sim.com()[:2] - sole
+        v_true = sim.com_velocity()[:2]              # the left sole stays on the floor
+        worst_c = max(worst_c, float(np.max(np.abs(c - c_true))))
+        worst_v = max(worst_v, float(np.max(np.abs(v - v_true))))
+        moved = max(moved, float(np.max(np.abs(v_true))))
+    assert moved > 0.1                                  # the push really moved the CoM
+    assert worst_c < 5e-4 and worst_v < 5e-3          # measured: 0.1 mm, 1.4 mm/s
+
+
+def _pushed_inputs():
+    from mode_planner_node.planner import PlannerInput
+    cur = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.9, T=0.3, mode="walk", zmp_from=np.array([0.02, 0.05]))
+    out = []
+    for t, push, period in ((0.94, [0.3, 0.1], 0), (1.0, [0.05, 0.35], 1), (1.08, [-0.2, -0.25], 2)):
+        out.append(PlannerInput(t_now=t, x0=np.array([[0.02, push[0]], [-0.03, push[1]]]), z=0.26, z_dot=0.0,
+                                tau_virt=np.zeros(2), current=cur, other_pose=np.array([0.0, 0.05]),
+                                v_des=np.zeros(2), period=period, T_next=0.3))
+    return out
+
+
+def test_cycle_cache_gives_identical_results():
+    """The within-cycle cache (A, B, cyclic factors, timeline skeleton) changes nothing, bit for bit,
+    in pushed cycles where timing and footsteps are both modified, for every mode."""
+    from mode_planner_node.planner import PlannerContext, evaluate_mode
+    on, off = PlannerContext.build({"cycle_cache": True}), PlannerContext.build({"cycle_cache": False})
+    modified = set()
+    for inp in _pushed_inputs():
+        for mode in ("walk", "run", "hop"):
+            a, b = evaluate_mode(inp, mode, on), evaluate_mode(inp, mode, off)
+            modified |= {k for k, v in a.modified.items() if v}
+            assert a.e_stability == b.e_stability and a.e_energy == b.e_energy
+            assert a.n_evaluations == b.n_evaluations
+            np.testing.assert_array_equal(a.alpha, b.alpha)
+            assert [(s.T, s.mode, tuple(s.pose)) for s in a.steps] == [(s.T, s.mode, tuple(s.pose)) for s in b.steps]
+            for f in ("t", "com", "com_vel", "zmp", "zmp_des", "dcm", "theta", "theta_d", "z_dd", "contact"):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{mode} {f}")
+    assert modified == {"timing", "footsteps"}             # the descent really ran on both variable sets
+
+
+def test_timeline_skeleton_is_the_pose_free_part():
+    from mode_planner_node.modes import timeline_skeleton, timing_key, with_poses
+    cfg = load_config()
+    lim = {m: mode_limits(cfg, m) for m in cfg["mode"]}
+    sole = {"heel_x": -0.05, "toe_x": 0.1, "inner_y": -0.03, "outer_y": 0.04}
+    for mode in ("walk", "run", "hop"):
+        first = Step(side=-1, pose=np.array([0.0, -0.05]), t_start=0.9, T=0.3, mode="walk", zmp_from=np.array([0.02, 0.05]))
+        steps = nominal_steps(first, 4, [0.1, 0.0], ["walk", mode, mode, mode], lim, cfg)
+        moved = with_poses(steps, {1: steps[1].pose + [0.03, -0.01]}, {}, cfg)
+        assert timing_key(moved) == timing_key(steps)
+        sk = timeline_skeleton(steps, lim, 0.95, 0.26, 0.01, cfg)
+        for s in (steps, moved):
+            a = build_timeline(s, lim, 0.95, 0.26, 0.01, cfg, sole, np.array([0.0, 0.05]))
+            b = build_timeline(s, lim, 0.95, 0.26, 0.01, cfg, sole, np.array([0.0, 0.05]), skeleton=sk)
+            for f in ("t", "z", "z_dd", "p_des", "box_lo", "box_hi", "contact", "step_of", "k_start"):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{mode} {f}")
+            assert (a.z_end, a.v_end) == (b.z_end, b.v_end)
