@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from nao_gait_nodes.gait_api import RobotState
-from nao_gait_nodes.lipm3d import com_swing_offset, load_config, pendulum_constant
-from nao_gait_nodes.walk2014 import (FirstOrderFilter, FsrSwitchLogic, Walk2014Gait, fsr_cell_lateral_m,
-                                     sway_amplitude)
+from nao_gait_nodes.lipm3d import com_swing_offset, load_config, pendulum_constant, smooth_step
+from nao_gait_nodes.walk2014 import (FirstOrderFilter, FsrSwitchLogic, W14Phase, Walk2014Gait,
+                                     fsr_cell_lateral_m, sway_amplitude)
 from nao_sim_bridge.contract import FSR_CELLS
 from nao_sim_bridge.model.build_model import load_params
 
@@ -302,3 +302,33 @@ def test_sideward_walk_and_bad_input():
         Walk2014Gait().plan(0.0, _state())
     with pytest.raises(ValueError):
         g.set_command(0.1, float("inf"), 0.0)
+
+
+@pytest.mark.parametrize("profile, ramp, peak_over_mean", [("quintic", 0.25, 1.875),
+                                                           ("smooth_trapezoid", 0.25, 1.0 / 0.75),
+                                                           ("smooth_trapezoid", 0.3, 1.0 / 0.7)])
+def test_swing_forward_profile_peak_speed(profile, ramp, peak_over_mean):
+    """The swing sole's forward travel relative to the body: peak speed over the mean is the
+    profile's (quintic 1.875, smooth trapezoid 1/(1 - ramp)); start and end speeds are zero; the
+    sideward travel keeps the quintic whatever the forward profile."""
+    T, d = 0.23, 0.075
+    ph = W14Phase(side=1, t0=0.0, T=T, support=np.array([0.0, 0.05, 0.0, 0.0]),
+                  swing0=np.array([-d / 2, -0.05, 0.0, 0.0]), rel_s0=np.array([d / 2, 0.05]),
+                  rel_w0=np.array([-d / 2, -0.05]), rel_s1=np.array([-d / 2, 0.05]),
+                  rel_w1=np.array([d / 2, -0.07]), yaw1=0.0, lift_m=0.0, z_ground=0.0, com_offset_x=0.0,
+                  swing_profile=profile, swing_ramp=ramp)
+    t = np.linspace(0.0, T, 2301)
+    rel = ph.swing(t)[:, :2] - ph.base(t)
+    v = np.gradient(rel[:, 0], t)
+    assert v.max() / (d / T) == pytest.approx(peak_over_mean, rel=2e-3)
+    assert abs(v[0]) < 1e-3 * d / T and abs(v[-1]) < 1e-3 * d / T
+    assert rel[-1] == pytest.approx([d / 2, -0.07], abs=1e-9)
+    mid = np.searchsorted(t, 0.3 * T)
+    assert (rel[mid, 1] + 0.05) / -0.02 == pytest.approx(smooth_step(0.3), abs=1e-3)
+
+
+def test_swing_forward_profile_bad_config():
+    with pytest.raises(ValueError, match="swing_forward_profile"):
+        Walk2014Gait({"swing_forward_profile": "parabolic"})
+    with pytest.raises(ValueError, match="swing_forward_ramp_fraction"):
+        Walk2014Gait({"swing_forward_ramp_fraction": 0.6})

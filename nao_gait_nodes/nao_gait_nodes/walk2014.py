@@ -47,6 +47,12 @@ execute it:
   fraction of T (both feet down, the landed swing sole fixed). The speed step
   tipped the new support foot onto its heel, where on one corner contact it
   pivoted in yaw (the 0.3277 m/s fall, issue 8 part B).
+* forward swing profile (``swing_forward_profile``): the swing sole's forward travel relative
+  to the body follows the minimum-jerk quintic (peak speed 1.875 x the mean; rUNSWift's own
+  parabolicStep peaks at 2 x) or, on request, footsteps.py's smooth trapezoid
+  (:func:`~nao_gait_nodes.footsteps.smooth_trapezoid01`, peak 1/(1 - ramp) x the mean), which
+  asks the swing hip pitch / knee for less speed where the DC servo has no torque left (issue 8
+  part D). The sideward travel, yaw and lift keep their profiles.
 * COM_OFFSET grows with the forward step speed (``com_offset_forward_gain_s``,
   not in rUNSWift; it changes over each step on the smooth profile).
 * pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
@@ -72,6 +78,7 @@ from nao_sim_bridge.config_util import read_yaml
 from nao_sim_bridge.contract import FSR_CELLS, FSR_CELLS_LEFT
 from nao_sim_bridge.model import PARAMS_YAML
 
+from .footsteps import SWING_PROFILES, smooth_trapezoid01
 from .gait_api import Plan, RobotState, standing_plan
 from .gait_api import feet_side_by_side, settle_plan
 from .lipm3d import _positive, _rot, _wrap, clamp_command, com_swing_offset, lift_profile, load_config, pendulum_constant, smooth_step
@@ -227,6 +234,14 @@ class W14Phase:
     com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base at the end of the step [m]
     com_offset_x0: Optional[float] = None   # ... at its start (None: the same); moved over on the smooth profile
     overrun: float = 0.0        # late switch: the body keeps its forward speed for up to this fraction of T
+    swing_profile: str = "quintic"   # forward swing blend: quintic (smooth_step) or smooth_trapezoid
+    swing_ramp: float = 0.25         # ramp fraction of the smooth trapezoid
+
+    def swing_forward_blend(self, phi):
+        """0 -> 1 blend of the swing sole's forward travel relative to the body at phase phi."""
+        if self.swing_profile == "smooth_trapezoid":
+            return smooth_trapezoid01(phi, self.swing_ramp)
+        return smooth_step(phi)
 
     def base(self, t):
         """Body base (x, y) world, without the sway. Past T (the FSR switch is late) the forward
@@ -252,7 +267,8 @@ class W14Phase:
         t = np.asarray(t, dtype=float)
         phi = np.clip((t - self.t0) / self.T, 0.0, 1.0)
         smo = smooth_step(phi)[..., None]
-        rel = self.rel_w0 + (self.rel_w1 - self.rel_w0) * smo
+        blend = np.concatenate([np.asarray(self.swing_forward_blend(phi), float)[..., None], smo], axis=-1)
+        rel = self.rel_w0 + (self.rel_w1 - self.rel_w0) * blend
         # landed (phi = 1): the swing sole stays where it touched down while the body moves on
         xy = self.base(np.minimum(t, self.t0 + self.T)) + rel @ _rot(self.support[3]).T
         yaw = self.swing0[3] + _wrap(self.yaw1 - self.swing0[3]) * smo[..., 0]
@@ -277,6 +293,10 @@ class Walk2014Gait:
             raise ValueError("need min_step_period_s <= max_step_period_s")
         if not (math.isfinite(c["late_switch_overrun_fraction"]) and c["late_switch_overrun_fraction"] >= 0):
             raise ValueError(f"late_switch_overrun_fraction must be >= 0, got {c['late_switch_overrun_fraction']!r}")
+        if c["swing_forward_profile"] not in SWING_PROFILES:
+            raise ValueError(f"swing_forward_profile must be one of {SWING_PROFILES}, got {c['swing_forward_profile']!r}")
+        if not 0.0 < c["swing_forward_ramp_fraction"] <= 0.5:
+            raise ValueError(f"swing_forward_ramp_fraction must be in (0, 0.5], got {c['swing_forward_ramp_fraction']!r}")
         if not 0 <= c["switch_min_fraction"] < c["switch_timeout_fraction"]:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
@@ -458,7 +478,8 @@ class Walk2014Gait:
                         rel_s0=rel_s0, rel_w0=rel_w0, rel_s1=rel_s1, rel_w1=rel_w1,
                         yaw1=_wrap(new_support[3] + turn), lift_m=lift,
                         z_ground=float(new_support[2]), com_offset_x=self._com_offset(vx),
-                        com_offset_x0=ph.com_offset_x, overrun=float(c["late_switch_overrun_fraction"]))
+                        com_offset_x0=ph.com_offset_x, overrun=float(c["late_switch_overrun_fraction"]),
+                        swing_profile=c["swing_forward_profile"], swing_ramp=float(c["swing_forward_ramp_fraction"]))
 
     def _com_offset(self, vx: float) -> float:
         """COM_OFFSET [m] for a step of forward speed vx: com_offset_x_m + com_offset_forward_gain_s · max(vx, 0)."""

@@ -39,6 +39,13 @@ late_switch_overrun_fraction: 0.5  # ASSUMPTION (measured; rUNSWift: 0, its line
                               # stopping over the support foot and restarting at full speed after the switch (that
                               # speed step tips the new support foot onto its heel, where it pivots in yaw; 0.3277 m/s
                               # fell at 4.6 s). 0.3 fell at 11.5 s, 1.0 walks 20 s (batch, with COM_OFFSET 0.02)
+swing_forward_profile: quintic  # forward travel of the swing sole relative to the body over T: quintic = minimum-jerk
+                              # 10p^3-15p^4+6p^5 (this code's profile; peak speed 1.875 x the mean). rUNSWift's own is
+                              # parabolicStep (constant acceleration then deceleration, peak 2 x the mean; the support
+                              # foot linearStep). smooth_trapezoid = footsteps.py's (1-cos) ramp / cruise / ramp, peak
+                              # 1/(1-ramp) x the mean: ASSUMPTION (not in rUNSWift), offered because the swing hip pitch
+                              # and knee run into the DS6 no-load speed at 0.3277 m/s (issue 8 part D, see README)
+swing_forward_ramp_fraction: 0.25  # ASSUMPTION: ramp share of T at each end of the smooth trapezoid (footsteps.yaml's value)
 # FSR logic control (support switch), decided on the 5 ms FSR stream (RobotState.fsr_history)
 switch_min_fraction: 0.5      # no switch before T/2 (rUNSWift: "driven by the ZMP switching sign, but must be > T/2")
 switch_timeout_fraction: 3.0  # forced switch after 3 T (rUNSWift: "if > 3*T we switch to try to revive")
