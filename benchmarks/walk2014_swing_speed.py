@@ -4,7 +4,7 @@ prints the fall / speed (metrics.summary), the swing sole's forward speed relati
 99th percentile and the ratio peak / mean of each step's travel), and for the sagittal leg joints
 bench_zmp_fast.by_role (share at the DC line's torque ceiling, above 0.8 w_0, and the commanded
 joint speed's 99th percentile over w_0, by leg role). Usage:
-python3 benchmarks/walk2014_swing_speed.py [--vx 0.3277] [--vy 0] [--duration 6] [--variants quintic trapezoid]"""
+python3 benchmarks/walk2014_swing_speed.py [--vx 0.3277] [--vy 0] [--duration 6] [--variants quintic trapezoid trapezoid_0.35]"""
 from __future__ import annotations
 
 import argparse
@@ -23,9 +23,16 @@ from bench_zmp_fast import by_role  # noqa: E402
 VARIANTS = {
     "quintic": {"swing_forward_profile": "quintic"},
     "trapezoid": {"swing_forward_profile": "smooth_trapezoid"},
-    "trapezoid_0.2": {"swing_forward_profile": "smooth_trapezoid", "swing_forward_ramp_fraction": 0.2},
-    "trapezoid_0.3": {"swing_forward_profile": "smooth_trapezoid", "swing_forward_ramp_fraction": 0.3},
 }
+
+
+def variant(name: str) -> dict:
+    """gait_config of a variant: a VARIANTS key or trapezoid_R (smooth trapezoid, ramp fraction R)."""
+    if name in VARIANTS:
+        return VARIANTS[name]
+    if name.startswith("trapezoid_"):
+        return {"swing_forward_profile": "smooth_trapezoid", "swing_forward_ramp_fraction": float(name[10:])}
+    raise SystemExit(f"unknown variant {name!r}: one of {sorted(VARIANTS)} or trapezoid_R (R: ramp fraction)")
 
 
 def swing_forward_speed(log, t_from: float = 1.0):
@@ -52,11 +59,11 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=6.0)
     ap.add_argument("--vx", type=float, default=0.3277)
     ap.add_argument("--vy", type=float, default=0.0)
-    ap.add_argument("--variants", nargs="+", default=["quintic", "trapezoid"], choices=list(VARIANTS))
+    ap.add_argument("--variants", nargs="+", default=["quintic", "trapezoid"], help="quintic, trapezoid (footsteps.yaml's ramp 0.25) or trapezoid_R")
     a = ap.parse_args(argv)
     for name in a.variants:
         log = run_scenario({"command": [a.vx, a.vy, 0.0], "duration_s": a.duration},
-                           {"gait": "walk2014", "gait_config": VARIANTS[name]})
+                           {"gait": "walk2014", "gait_config": variant(name)})
         m = metrics.summary(log)
         fell = f"fell at {log.sim_s:.2f} s" if log.fallen else "no fall"
         sp = m["speed_mps"]

@@ -44,7 +44,11 @@ swing_forward_profile: quintic  # forward travel of the swing sole relative to t
                               # parabolicStep (constant acceleration then deceleration, peak 2 x the mean; the support
                               # foot linearStep). smooth_trapezoid = footsteps.py's (1-cos) ramp / cruise / ramp, peak
                               # 1/(1-ramp) x the mean: ASSUMPTION (not in rUNSWift), offered because the swing hip pitch
-                              # and knee run into the DS6 no-load speed at 0.3277 m/s (issue 8 part D, see README)
+                              # and knee run into the DS6 no-load speed at 0.3277 m/s (issue 8 part D). Not the default:
+                              # it lowers the sole's peak speed (0.78 -> 0.55 m/s rel. body) but not the commanded joint
+                              # speeds, which peak at lift-off, where the early forward speed adds to the lift's (knee
+                              # p95 1.23 -> 1.66 w_0); batch 20 s at 0.3277 m/s: ramp 0.25 fell at 10.8 s (quintic 17.5 s),
+                              # only ramp 0.35 walks (0.33 and 0.37 fall, and 0.35 falls at 0.32 m/s): a knife edge
 swing_forward_ramp_fraction: 0.25  # ASSUMPTION: ramp share of T at each end of the smooth trapezoid (footsteps.yaml's value)
 # FSR logic control (support switch), decided on the 5 ms FSR stream (RobotState.fsr_history)
 switch_min_fraction: 0.5      # no switch before T/2 (rUNSWift: "driven by the ZMP switching sign, but must be > T/2")
