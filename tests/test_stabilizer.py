@@ -211,3 +211,28 @@ def test_handoff_hands_the_virtual_acceleration_on_without_a_local_model():
             np.testing.assert_array_equal(s.dcv, 0.0)
     with pytest.raises(ValueError, match="virtual_model"):
         stab(virtual_model="both")
+
+
+def test_hip_roll_compliance_ramps_with_the_planned_load():
+    """hip_roll_compliance (issue 8 i8c): tau_g / kp added to the loaded leg's hip roll (abduction:
+    + left, - right), smoothstep-weighted by the reference ZMP's share between the soles: nothing
+    with the load shared evenly, the full sag with the ZMP over one sole, never on the other leg."""
+    kp, tau = 171.66864, 1.7
+    on = dict(hip_roll_compliance={"enabled": True, "torque_Nm": tau, "kp_Nm_per_rad": kp})
+    full = tau / kp
+    for support, zmp, side, w in ((0.0, (0.02, 0.0), None, 0.0),          # midway: s = 0.5
+                                  (1.0, (0.02, 0.05), "L", 1.0),          # over the left sole
+                                  (-1.0, (0.02, -0.05), "R", 1.0),
+                                  (0.0, (0.02, 0.025), "L", 0.5 * 0.5 * (3 - 2 * 0.5))):   # s = 0.75
+        base, comp = stab(), stab(**on)
+        base.set_reference(ref(support=support, zmp=zmp))
+        comp.set_reference(ref(support=support, zmp=zmp))
+        d = comp.update(frame()).positions - base.update(frame()).positions
+        want = np.zeros(26)
+        if side:
+            want[J(side + "HipRoll")] = (1.0 if side == "L" else -1.0) * full * w
+        np.testing.assert_allclose(d, want, atol=1e-15)
+        assert comp.hip_roll_compliance_offsets(comp.ref)["LHipRoll"] == pytest.approx(want[J("LHipRoll")])
+    assert "hip_roll_compliance" not in dict(stab().cfg.get("per_gait", {}).get("lipm3d", {}))
+    with pytest.raises(ValueError, match="hip_roll_compliance"):
+        stab(hip_roll_compliance={"enabled": True, "torque_Nm": 1.0, "kp_Nm_per_rad": 0.0})

@@ -2,7 +2,8 @@
 
     python -m nao_gait_nodes.bag_report BAG --command VX VY [--plot out.png]
 
-Uses only the evaluation topics (/ground_truth/odom, /ground_truth/com, /events) and the
+Uses the evaluation topics (/ground_truth/odom, /ground_truth/com, /events; /joint_states_5ms for
+the servo saturation and thermal lines) and the
 definitions of DESIGN.md §7 through :mod:`nao_gait_nodes.metrics`, so a graph run and a
 batch run are measured the same way.
 """
@@ -56,6 +57,49 @@ def read_ground_truth(bag_dir: str) -> dict:
             "com": np.array([com[s] for s in stamps]), "events": events}
 
 
+def read_joint_states(bag_dir: str, topic: str = "/joint_states_5ms"):
+    """(t (n,), names, effort (n, J), velocity (n, J)) from a bag's joint states, or None where the
+    bag has no such topic."""
+    reader = BagReader(bag_dir, partial_ok=True)
+    if topic not in reader.topics:
+        return None
+    rows, names = {}, None
+    for m in reader.messages(topics=[topic]):
+        msg = _deserialize(m.type, m.data)
+        if names is None:
+            names = list(msg.name)
+        if list(msg.name) != names or len(msg.effort) != len(names) or len(msg.velocity) != len(names):
+            continue
+        rows[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = (list(msg.effort), list(msg.velocity))
+    if len(rows) < 2:
+        return None
+    st = sorted(rows)
+    return (np.array(st) * 1e-9, names, np.array([rows[s][0] for s in st]), np.array([rows[s][1] for s in st]))
+
+
+def servo_lines(bag_dir: str, motor_model: str = "") -> list:
+    """metrics.servo_report_lines of the bag's /joint_states_5ms against the servo model
+    (motor_model "" = the model's default, nao_v6_params.yaml servo.motor_model: the bag does not
+    record which one the bridge ran)."""
+    js = read_joint_states(bag_dir)
+    if js is None:
+        return ["servo saturation / thermal: — (no /joint_states_5ms with efforts in the bag)"]
+    import yaml
+    from nao_sim_bridge import contract
+    from nao_sim_bridge.model import PARAMS_YAML
+    from nao_sim_bridge.model.motors import servo_table
+    t, names, effort, vel = js
+    with open(PARAMS_YAML) as f:
+        params = yaml.safe_load(f)
+    model = motor_model or params["servo"]["motor_model"]
+    lead = {contract.COUPLED_JOINT[0]: contract.COUPLED_JOINT[1]}
+    sv = servo_table(params, model, sorted({lead.get(n, n) for n in names}))
+    row = [sv[lead.get(n, n)] for n in names]
+    lines = metrics.servo_report_lines(t, effort, vel, np.array([x.tau_s for x in row]), np.array([x.w_0 for x in row]),
+                                       np.array([x.tau_cont for x in row]), names)
+    return [f"{ln} [servo model {model}]" if i == 0 else ln for i, ln in enumerate(lines)]
+
+
 def report(bag_dir: str, command, step_duration_s: float = 0.5 * metrics.THESIS_CYCLE_S) -> dict:
     """The run's figures (metrics.py). command: (vx, vy[, wz]); step_duration_s: the nominal step,
     whose cycle (2 x) the measured one is checked against (the thesis's 0.2 s by default)."""
@@ -76,6 +120,7 @@ def report(bag_dir: str, command, step_duration_s: float = 0.5 * metrics.THESIS_
     out["swing"] = metrics.com_swing_per_cycle(gt["t"], gt["com"], cmd if moving else (1.0, 0.0),
                                                nominal_cycle_s=2 * step_duration_s)
     out["pushes"] = sum(1 for e in gt["events"] if e.name == "push")
+    out["servo_lines"] = servo_lines(bag_dir)
     return out
 
 
@@ -119,6 +164,8 @@ def main(argv=None) -> int:
               f"{sw['cycles']} measured cycles of {sw['cycle_s']:.3f} s "
               f"({'within' if sw['realised'] else 'NOT within'} 5 % of {nominal:.2f} s"
               f"{'' if sw['realised'] else ': the step was not realised, not the thesis figure'})")
+    for line in r["servo_lines"]:
+        print(line)
     return 0
 
 

@@ -51,6 +51,8 @@ class WalkLog:
     #: torque ceiling tau_s [N m] and speed w_0 [rad/s] of the torque-speed line
     servo_tau_s: Optional[np.ndarray] = None
     servo_w0: Optional[np.ndarray] = None
+    #: continuous (thermal) torque at the joint [N m] (motors.Servo.tau_cont; nan where the model has none)
+    servo_tau_cont: Optional[np.ndarray] = None
     motor_model: str = ""
     #: (n, 2) vertical contact force of the left / right foot [N] (= the foot's FSR sum while no
     #: cell saturates at 25 N; what the flight test of DESIGN §7 needs below 5 % of m g)
@@ -193,6 +195,7 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     return WalkLog(fallen=fallen, command=cmd, wall_s=time.perf_counter() - wall0, scenario=sc,
                    gait_history=list(hist) if hist is not None else None,
                    servo_tau_s=np.array([x.tau_s for x in sv]), servo_w0=np.array([x.w_0 for x in sv]),
+                   servo_tau_cont=np.array([x.tau_cont for x in sv]),
                    motor_model=sim.motor_model, **arr)
 
 

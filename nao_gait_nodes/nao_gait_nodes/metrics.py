@@ -25,6 +25,12 @@ SURVIVE_WINDOW_S = 3.0      # survived impulse: no fall within 3 s
 PUSH_DURATION_S = 0.1       # survived impulse: a 0.1 s push
 FLIGHT_LOAD_FRACTION = 0.05  # flight: both feet's FSR sums below 5 % of m g ...
 FLIGHT_MIN_S = 0.02          # ... for at least 20 ms
+# Thermal (continuous-torque) report: the RMS torque over a sliding window of this length [s]
+# against the motor's continuous torque at the joint. ASSUMPTION: NAO_FACTS gives no thermal time
+# constant for the DS6 motors; maxon's catalogues give a winding time constant of the order of
+# 10 s for coreless motors of this size (16-22 mm) and a motor time constant of minutes. The
+# winding's is the shorter, hence the binding one within a 20 s run; 10 s is taken as its order.
+THERMAL_WINDOW_S = 10.0
 G_MPS2 = 9.81
 
 
@@ -325,6 +331,55 @@ def servo_saturation(effort, joint_vel, tau_s, w_0, names, torque_share: float =
              "peak_torque_ratio": float(np.abs(tau[:, j]).max() / ts[j]),
              "peak_speed_ratio": float(np.abs(w[:, j]).max() / w0[j])} for j, n in enumerate(names)]
     return sorted(rows, key=lambda r: -(r["torque_sat"] + r["speed_sat"]))
+
+
+def thermal_load(t, effort, tau_cont, names, window_s: float = THERMAL_WINDOW_S) -> list:
+    """Continuous-torque (thermal) load per joint: the RMS torque over the whole run and the
+    largest RMS over a sliding window of window_s (the whole run where it is shorter), against
+    tau_cont, the motor's continuous torque at the joint (model/motors.py: continuous torque x
+    gear ratio x the gear efficiency eta of the servo model; nan where the model has none).
+    Time-weighted (t need not be evenly sampled). t: (n,); effort: (n, J); tau_cont: (J,).
+    Returns rows {"joint", "rms_Nm", "window_rms_Nm", "tau_cont_Nm", "ratio" (window_rms /
+    tau_cont), "window_s"} sorted by ratio, largest first (nan ratios last)."""
+    t = np.asarray(t, float)
+    tau = np.asarray(effort, float)
+    tc = np.asarray(tau_cont, float)
+    if tau.ndim != 2 or tau.shape[0] != t.shape[0] or tau.shape[1:] != tc.shape or len(names) != tc.shape[0]:
+        raise ValueError("thermal_load: t (n,), effort (n, J), tau_cont (J,) and names (J) must agree")
+    if len(t) < 2 or not window_s > 0:
+        raise ValueError("thermal_load: needs >= 2 samples and window_s > 0")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise ValueError("thermal_load: t must increase")
+    e = 0.5 * (tau[1:] ** 2 + tau[:-1] ** 2) * dt[:, None]          # trapezoid energy per interval
+    E = np.vstack([np.zeros((1, tau.shape[1])), np.cumsum(e, axis=0)])
+    span = float(t[-1] - t[0])
+    w = min(float(window_s), span)
+    j = np.searchsorted(t, t + w - 1e-12)                             # window [t_i, t_i + w]
+    ok = j < len(t)
+    i0 = np.nonzero(ok)[0]
+    win = (E[j[ok]] - E[i0]) / (t[j[ok]] - t[i0])[:, None] if len(i0) else (E[-1:] / span)
+    rms = np.sqrt(E[-1] / span)
+    wrms = np.sqrt(np.max(win, axis=0))
+    rows = [{"joint": n, "rms_Nm": float(rms[k]), "window_rms_Nm": float(wrms[k]), "tau_cont_Nm": float(tc[k]),
+             "ratio": float(wrms[k] / tc[k]) if np.isfinite(tc[k]) and tc[k] > 0 else float("nan"), "window_s": w}
+            for k, n in enumerate(names)]
+    return sorted(rows, key=lambda r: -r["ratio"] if np.isfinite(r["ratio"]) else np.inf)
+
+
+def servo_report_lines(t, effort, joint_vel, tau_s, w_0, tau_cont, names, top: int = 3,
+                       window_s: float = THERMAL_WINDOW_S) -> list:
+    """The servo lines every report prints (run.sh's bag_report, the scenario runner): the top
+    joints of servo_saturation and of thermal_load. Reports only; nothing is enforced."""
+    sat = servo_saturation(effort, joint_vel, tau_s, w_0, names)[:top]
+    th = thermal_load(t, effort, tau_cont, names, window_s)[:top]
+    return ["servo saturation (share of samples at the DC line's torque / 95 % speed): " + ", ".join(
+                f"{r['joint']} {100 * r['torque_sat']:.1f} % / {100 * r['speed_sat']:.1f} %" for r in sat),
+            f"thermal: largest {th[0]['window_s']:.1f} s RMS torque"
+            + (f" (the whole run: shorter than the {window_s:g} s window)" if th[0]["window_s"] < window_s else "")
+            + " / continuous torque at the joint: " + ", ".join(
+                f"{r['joint']} {r['window_rms_Nm']:.2f} / {r['tau_cont_Nm']:.2f} N m = {r['ratio']:.2f}"
+                + (" (ABOVE)" if r["ratio"] > 1 else "") for r in th)]
 
 
 def summary(log, step_duration_s: Optional[float] = None) -> dict:

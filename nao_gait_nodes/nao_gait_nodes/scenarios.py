@@ -43,6 +43,7 @@ import yaml
 from nao_gait_nodes import metrics
 from nao_gait_nodes.footsteps import load_config
 from nao_gait_nodes.gaits import GAITS, registered_gaits
+from nao_sim_bridge import contract
 from nao_sim_bridge.procs import stop_process_groups
 
 MODES = ("batch", "graph")
@@ -247,6 +248,8 @@ class RunResult:
     gt: GroundTruth
     figures: dict
     wall_s: float
+    #: metrics.servo_report_lines of the run (batch mode: the log's efforts; empty in graph mode)
+    servo_lines: List[str] = field(default_factory=list)
 
     def row(self) -> dict:
         sc = self.spec.scenario
@@ -374,7 +377,16 @@ def run_batch(spec: RunSpec, cfg: dict, progress: Optional[Progress] = None) -> 
         log = run_scenario(spec.scenario, spec.config)
     gt = ground_truth_from_log(log, float(cfg["ground_truth_period_s"]), physics_dt_s())
     return RunResult(spec, "batch", gt, figures(gt, spec.scenario, spec.step_duration_s, cfg["gait_cycle"],
-                                                 cfg["rejection_pre_s"]), log.wall_s)
+                                                 cfg["rejection_pre_s"]), log.wall_s, servo_lines_of_log(log))
+
+
+def servo_lines_of_log(log) -> List[str]:
+    """metrics.servo_report_lines of a batch WalkLog (to the fall, where it fell)."""
+    if log.servo_tau_s is None or len(log.t) < 2:
+        return []
+    m = log.t <= log.fallen if log.fallen is not None else slice(None)
+    return metrics.servo_report_lines(log.t[m], log.effort[m], log.joint_vel[m], log.servo_tau_s, log.servo_w0,
+                                      log.servo_tau_cont, contract.JOINT_NAMES)
 
 
 def batch_task(task) -> RunResult:
@@ -687,6 +699,10 @@ def results_markdown(results: List[RunResult], cfg: dict, command_line: str, swe
                  f"| {_fmt(row['com_swing_median_m'], 1000)} / {_fmt(row['com_swing_max_m'], 1000)} "
                  f"| {_fmt(row['rejection_time_s'])} "
                  f"| {row['wall_s']:.1f} | {row['real_time_factor']:.2f} |")
+    L += ["", "## Servo saturation and thermal load (metrics.servo_report_lines; reported, not enforced)", ""]
+    for r in results:
+        lines = r.servo_lines or ["— (graph mode: `python -m nao_gait_nodes.bag_report` of a recorded bag prints them)"]
+        L.append(f"- {r.spec.gait} {r.spec.name}: " + "; ".join(lines))
     if sweep:
         L += ["", "## Sweeps", "", sweep_markdown(sweep)]
     elif sweep_file is not None and sweep_file.is_file():

@@ -135,6 +135,8 @@ class Stabilizer:
         self._share_single = float(c["torque_ratio_single"])
         self._share_double = 0.5 * float(c["torque_ratio_double"])
         self._hip_roll = float(c["support_hip_roll_rad"])
+        self._hrc = self._hip_roll_compliance_config(c["hip_roll_compliance"])
+        self._hrc_r, self._hrc_add = None, ()
         self._flight_load = float(c["flight_fsr_fraction"]) * self.m * self.g   # no ground torque below (flight)
         self._kx_t = tuple(float(v) for v in self._kx)
         self._kv_t = tuple(float(v) for v in self._kv)
@@ -283,6 +285,69 @@ class Stabilizer:
         pose[swg] = ((p_sup[0] + d[0], p_sup[1] + d[1], p_sup[2] + d[2]), mat_t_rot_z(Rt, s_swg[3]))
         return kin.ik_t(pose["left"], pose["right"], clamp=True)[:2]
 
+    # ------------------------------------------------------------------ hip-roll compliance
+    def _hip_roll_compliance_config(self, hc: dict):
+        """(delta_full [rad],) of the support hip-roll servo-compliance compensation, or None (off).
+
+        delta_full = tau_g / kp: the static sag of a position servo of stiffness kp [N m/rad]
+        under the expected single-support gravity torque tau_g [N m] at the support hip roll
+        (config ``hip_roll_compliance``; kp null = the MJCF's LHipRoll actuator kp)."""
+        if not hc or not hc.get("enabled"):
+            return None
+        kp = hc.get("kp_Nm_per_rad")
+        if kp is None:
+            import mujoco
+            from nao_sim_bridge.model import MODEL_XML
+            model = mujoco.MjModel.from_xml_path(str(MODEL_XML))
+            aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "LHipRoll")
+            kp = float(model.actuator_gainprm[aid, 0])
+        kp, tau = float(kp), float(hc["torque_Nm"])
+        if kp <= 0 or tau < 0:
+            raise ValueError("hip_roll_compliance: kp_Nm_per_rad must be > 0 and torque_Nm >= 0")
+        return (tau / kp,)
+
+    def hip_roll_compliance_offsets(self, ref: Reference) -> dict:
+        """{"LHipRoll": rad, "RHipRoll": rad} added to the IK targets (see _hip_roll_compliance)."""
+        r = self._r if self._r is not None and self._r.ref is ref else _ScalarReference(ref, self)
+        out = {"LHipRoll": 0.0, "RHipRoll": 0.0}
+        if self._hrc is not None:
+            for i, v in self._hip_roll_compliance_t(r):
+                out[contract.JOINT_NAMES[i]] = v
+        return out
+
+    def _hip_roll_compliance(self, r) -> tuple:
+        """The offsets of reference r, computed once per reference (every 5 ms)."""
+        if self._hrc_r is not r:
+            self._hrc_r, self._hrc_add = r, self._hip_roll_compliance_t(r)
+        return self._hrc_add
+
+    def _hip_roll_compliance_t(self, r) -> tuple:
+        """Support hip-roll servo-compliance feed-forward ((joint index, rad), ...).
+
+        A loaded position servo sits tau/kp off its target; under single support the support hip
+        roll carries the upper body and the swing leg (about m g times the half hip width) and sags,
+        rolling the pelvis towards the swing side. The expected sag delta_full = tau_g / kp is added
+        to that leg's hip-roll target (abduction: + on the left, - on the right), weighted by the
+        leg's load from the reference ZMP: s = the ZMP's share along the line between the soles
+        (1 = over this sole), w = smoothstep(clip(2 s - 1, 0, 1)): 0 with the load shared evenly,
+        1 with the whole load on this leg. So the offset ramps in and out with the planned weight
+        shift of double support instead of switching at lift-off and touch-down (the constant
+        support_hip_roll_rad switches with the reference's support flag)."""
+        delta = self._hrc[0]
+        lx, ly = r.l_sole[0], r.l_sole[1]
+        ex, ey = lx - r.r_sole[0], ly - r.r_sole[1]
+        d2 = ex * ex + ey * ey
+        if d2 <= 0.0:
+            return ()
+        s_l = min(max(((r.zmp[0] - r.r_sole[0]) * ex + (r.zmp[1] - r.r_sole[1]) * ey) / d2, 0.0), 1.0)
+        out = []
+        for name, share, sign in (("LHipRoll", s_l, 1.0), ("RHipRoll", 1.0 - s_l, -1.0)):
+            w = min(max(2.0 * share - 1.0, 0.0), 1.0)
+            w = w * w * (3.0 - 2.0 * w)
+            if w > 0.0:
+                out.append((_I[name], sign * delta * w))
+        return tuple(out)
+
     # ------------------------------------------------------------------ the 0.5 ms step
     def update(self, frame: SensorFrame) -> JointCommand:
         if self._safe is not None:    # safe stand: a new reference of its own every step
@@ -370,6 +435,9 @@ class Stabilizer:
             q[_I[s + "AnkleRoll"]] += d_roll
             if not r.double and hr:
                 q[_I[s + "HipRoll"]] += hr if s == "L" else -hr
+        if self._hrc is not None and not airborne:
+            for i, v in self._hip_roll_compliance(r):
+                q[i] += v
         if not r.double and not airborne:
             # the gait's own support-ankle feedback (Walk2014's gyro feedback, Plan.ankle_offset)
             s = r.ankle_feet[0]

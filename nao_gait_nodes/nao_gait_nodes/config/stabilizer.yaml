@@ -44,6 +44,16 @@ virtual_model: local
 # Joint targets for the joints the gait does not drive: the reset keyframe's values.
 # Swing-leg hip-roll compensation of the servo sag under load (position-controlled NAO) [rad].
 support_hip_roll_rad: 0.0
+# Support hip-roll servo-compliance compensation (issue 8 i8c; Stabilizer._hip_roll_compliance_t):
+# the expected static sag tau_g / kp of the loaded support hip-roll servo added to its target,
+# ramped with the leg's planned load (the reference ZMP between the soles), not switched at lift-off.
+hip_roll_compliance:
+  enabled: false
+  # ASSUMPTION: tau_g, the support hip roll's mean torque in single support measured in the ZMP
+  # preview runs (1.3-2.0 N m, issue 8 i8a; statically ~ (m - m_leg) g x half the hip width
+  # 0.05 m = 2.2 N m less the swing leg's share). 1.7 / 171.7 = 0.0099 rad.
+  torque_Nm: 1.7
+  kp_Nm_per_rad: null         # null = the MJCF's LHipRoll actuator kp (171.67 N m/rad, DS6)
 # Swing foot placed relative to the measured support sole and kept level in the world
 # (measured torso tilt) in single support; see Stabilizer.plain_ik.
 swing_tilt_compensation: true
