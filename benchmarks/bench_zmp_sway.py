@@ -15,10 +15,12 @@ VARIANTS = {   # name: (gait_config overrides, stabilizer overrides)
     # i8a's constant feed-forward: switched with the reference's support flag (seen, not adopted)
     "const_ff": ({}, {"hip_roll_compliance": {"enabled": False}, "support_hip_roll_rad": 0.010}),
     # the compliance compensation ramped with the planned load (stabilizer.yaml hip_roll_compliance)
-    "hrc": ({}, {"hip_roll_compliance": {"enabled": True}}),
+    "hrc": ({}, {"hip_roll_compliance": {"enabled": True}}),               # the default (stabilizer.yaml)
+    "hrc_1.7": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.7}}),
+    "hrc_1.0": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.0}}),
     "hrc_1.2": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.2}}),
     "hrc_2.2": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 2.2}}),
-    "hrc_in1cm": ({"footsteps": {"zmp_offset_in_m": 0.01}}, {"hip_roll_compliance": {"enabled": True}}),
+    "hrc_in1cm": ({"footsteps": {"zmp_offset_in_m": 0.01}}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.7}}),
     "base_in1cm": ({"footsteps": {"zmp_offset_in_m": 0.01}}, {"hip_roll_compliance": {"enabled": False}}),
     "hrc_no_tilt": ({}, {"hip_roll_compliance": {"enabled": True}, "swing_tilt_compensation": False}),
     "const_no_tilt": ({}, {"hip_roll_compliance": {"enabled": False}, "support_hip_roll_rad": 0.010,
@@ -29,7 +31,8 @@ VARIANTS = {   # name: (gait_config overrides, stabilizer overrides)
 
 def push_excursion(res) -> str:
     """Peak of the cycle-averaged CoM velocity's deviation from its pre-push mean (what the
-    rejection time thresholds at 0.05 m/s) after the push, and how long it stays above 0.03 m/s."""
+    rejection time thresholds at 0.05 m/s) after the push, the same over the 5 s before the push
+    (the walk's own wobble), and how long it stays above 0.03 m/s."""
     import numpy as np
     from nao_gait_nodes import metrics
     gt, p, cyc = res.gt, res.spec.scenario["push"], res.figures["gait_cycle_s"]
@@ -39,14 +42,16 @@ def push_excursion(res) -> str:
     dev = np.linalg.norm(vm - v[pre].mean(axis=0), axis=1)
     after = t >= p["t_s"] + p["duration_s"]
     k = np.flatnonzero(after & (dev > 0.03))
-    return (f"peak cycle-mean |dv| {dev[after].max():.4f} m/s at {t[after][np.argmax(dev[after])]:.2f} s, "
+    before = (t >= p["t_s"] - 5.0) & (t < p["t_s"])
+    return (f"peak cycle-mean |dv| {dev[after].max():.4f} m/s at {t[after][np.argmax(dev[after])]:.2f} s "
+            f"(the 5 s before the push, unpushed: {dev[before].max():.4f}), "
             f"last above 0.03 m/s at {t[k[-1]] if len(k) else float('nan'):.2f} s")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="sim seconds per run (push: at half)")
-    ap.add_argument("--scenarios", nargs="+", default=["sway", "forward"], choices=["sway", "forward", "forward_thesis", "push"])
+    ap.add_argument("--scenarios", nargs="+", default=["sway", "forward"], choices=["sway", "forward", "forward_thesis", "sideward", "sideward_thesis", "push"])
     ap.add_argument("--variants", nargs="+", default=["base", "const_ff", "hrc"], choices=list(VARIANTS))
     a = ap.parse_args(argv)
     cfg = S.runner_config()
@@ -66,7 +71,7 @@ def main(argv=None) -> int:
             rj = "" if sc != "push" else f", rejection {f['rejection_time_s']} s, " + push_excursion(res)
             print(f"{name} {sc}: {'fell at %.2f s' % f['fall_time_s'] if f['fell'] else 'no fall'}, speed {sp}, "
                   f"swing median {mm(f['com_swing_median_m'])} max {mm(f['com_swing_max_m'])} mm, "
-                  f"cycle {f['gait_cycle_s']}, drift {f['drift_cm_per_m']}{rj}", flush=True)
+                  f"cycle {f['gait_cycle_s']}, drift {f['drift_cm_per_m']} cm/m, heading {f['heading_change_deg']} deg{rj}", flush=True)
     return 0
 
 

@@ -233,6 +233,9 @@ def test_hip_roll_compliance_ramps_with_the_planned_load():
             want[J(side + "HipRoll")] = (1.0 if side == "L" else -1.0) * full * w
         np.testing.assert_allclose(d, want, atol=1e-15)
         assert comp.hip_roll_compliance_offsets(comp.ref)["LHipRoll"] == pytest.approx(want[J("LHipRoll")])
-    assert "hip_roll_compliance" not in dict(stab().cfg.get("per_gait", {}).get("lipm3d", {}))
+    from nao_gait_nodes.stabilizer import stabilizer_config
+    for gait in ("", "lipm3d", "walk2014", "mode_planner", "dmp"):      # only ZMP preview's output changes
+        assert stabilizer_config({"gait": gait})["hip_roll_compliance"]["enabled"] is False, gait
+    assert stabilizer_config({"gait": "zmp_preview"})["hip_roll_compliance"]["enabled"] is True
     with pytest.raises(ValueError, match="hip_roll_compliance"):
         stab(hip_roll_compliance={"enabled": True, "torque_Nm": 1.0, "kp_Nm_per_rad": 0.0})

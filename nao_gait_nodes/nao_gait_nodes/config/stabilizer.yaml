@@ -48,11 +48,15 @@ support_hip_roll_rad: 0.0
 # the expected static sag tau_g / kp of the loaded support hip-roll servo added to its target,
 # ramped with the leg's planned load (the reference ZMP between the soles), not switched at lift-off.
 hip_roll_compliance:
-  enabled: false
-  # ASSUMPTION: tau_g, the support hip roll's mean torque in single support measured in the ZMP
-  # preview runs (1.3-2.0 N m, issue 8 i8a; statically ~ (m - m_leg) g x half the hip width
-  # 0.05 m = 2.2 N m less the swing leg's share). 1.7 / 171.7 = 0.0099 rad.
-  torque_Nm: 1.7
+  enabled: false              # on for zmp_preview (per_gait below)
+  # ASSUMPTION (from a measurement, not a robot figure): tau_g = kp x the mean sag of the support
+  # hip roll in single support without compensation (ZMP preview sway run, target - measured:
+  # 0.0073 rad left, 0.0075 right) = 171.7 x 0.0073 = 1.25 N m; statically ~ (m - m_leg) g x half the
+  # hip width 0.05 m = 2.2 N m, less what the swing leg and the dynamics take. Measured (20 s):
+  # 1.0 and 1.25 both swing 7.18 mm at T = 0.2 s (7.59 without); 1.25 rejects the 0.8 N s push in
+  # 0.00 s but turns the 25.73 cm/s walk by -3.77 deg; 1.0: 4.06 s and -2.09 deg. 1.7 and 2.2 N m
+  # over-compensate (a 0.83 Hz lateral wobble appears). (issue 8 i8c, README)
+  torque_Nm: 1.25
   kp_Nm_per_rad: null         # null = the MJCF's LHipRoll actuator kp (171.67 N m/rad, DS6)
 # Swing foot placed relative to the measured support sole and kept level in the world
 # (measured torso tilt) in single support; see Stabilizer.plain_ik.
@@ -76,7 +80,8 @@ per_gait:
   # zmp_preview: the kinematic CoM-error estimate with both axes on walks 20 s at 0.08-0.12 m/s
   # forward and 0.05-0.08 m/s sideward (max tilt 4-5 deg); with the shared defaults (imu, no
   # sagittal loop) only 0.1 m/s walked 20 s (max tilt 13.6 deg).
-  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
+  # hip_roll_compliance (issue 8 i8c): the CoM follows the plan closer (sway 7.59 -> 7.18 mm at T = 0.2 s).
+  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0], hip_roll_compliance: {enabled: true}}
   # lipm3d: no double support and re-planning from the observed CoM: falls within 2 s with the
   # shared defaults (stepping in place too); walks 20 s with the sagittal loop on and the swing
   # sole from the plan (the imu estimate: the kinematic one makes the T = 0.2 s sway run fall at 3.2 s).
