@@ -11,11 +11,11 @@ import copy
 from nao_gait_nodes import scenarios as S
 
 VARIANTS = {   # name: (gait_config overrides, stabilizer overrides)
-    "base": ({}, {"hip_roll_compliance": {"enabled": False}}),
+    "base": ({}, {"hip_roll_compliance": {"enabled": False}}),              # the default
     # i8a's constant feed-forward: switched with the reference's support flag (seen, not adopted)
     "const_ff": ({}, {"hip_roll_compliance": {"enabled": False}, "support_hip_roll_rad": 0.010}),
     # the compliance compensation ramped with the planned load (stabilizer.yaml hip_roll_compliance)
-    "hrc": ({}, {"hip_roll_compliance": {"enabled": True}}),               # the default (stabilizer.yaml)
+    "hrc": ({}, {"hip_roll_compliance": {"enabled": True}}),               # tau_g 1.25 N m (stabilizer.yaml)
     "hrc_1.7": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.7}}),
     "hrc_1.0": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.0}}),
     "hrc_1.2": ({}, {"hip_roll_compliance": {"enabled": True, "torque_Nm": 1.2}}),

@@ -234,8 +234,7 @@ def test_hip_roll_compliance_ramps_with_the_planned_load():
         np.testing.assert_allclose(d, want, atol=1e-15)
         assert comp.hip_roll_compliance_offsets(comp.ref)["LHipRoll"] == pytest.approx(want[J("LHipRoll")])
     from nao_gait_nodes.stabilizer import stabilizer_config
-    for gait in ("", "lipm3d", "walk2014", "mode_planner", "dmp"):      # only ZMP preview's output changes
+    for gait in ("", "zmp_preview", "lipm3d", "walk2014", "mode_planner", "dmp"):   # opt-in only (README)
         assert stabilizer_config({"gait": gait})["hip_roll_compliance"]["enabled"] is False, gait
-    assert stabilizer_config({"gait": "zmp_preview"})["hip_roll_compliance"]["enabled"] is True
     with pytest.raises(ValueError, match="hip_roll_compliance"):
         stab(hip_roll_compliance={"enabled": True, "torque_Nm": 1.0, "kp_Nm_per_rad": 0.0})

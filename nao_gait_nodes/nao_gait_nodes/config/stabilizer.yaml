@@ -48,7 +48,7 @@ support_hip_roll_rad: 0.0
 # the expected static sag tau_g / kp of the loaded support hip-roll servo added to its target,
 # ramped with the leg's planned load (the reference ZMP between the soles), not switched at lift-off.
 hip_roll_compliance:
-  enabled: false              # on for zmp_preview (per_gait below)
+  enabled: false              # off for every gait (see per_gait zmp_preview below for why)
   # ASSUMPTION (from a measurement, not a robot figure): tau_g = kp x the mean sag of the support
   # hip roll in single support without compensation (ZMP preview sway run, target - measured:
   # 0.0073 rad left, 0.0075 right) = 171.7 x 0.0073 = 1.25 N m; statically ~ (m - m_leg) g x half the
@@ -80,8 +80,11 @@ per_gait:
   # zmp_preview: the kinematic CoM-error estimate with both axes on walks 20 s at 0.08-0.12 m/s
   # forward and 0.05-0.08 m/s sideward (max tilt 4-5 deg); with the shared defaults (imu, no
   # sagittal loop) only 0.1 m/s walked 20 s (max tilt 13.6 deg).
-  # hip_roll_compliance (issue 8 i8c): the CoM follows the plan closer (sway 7.59 -> 7.18 mm at T = 0.2 s).
-  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0], hip_roll_compliance: {enabled: true}}
+  # hip_roll_compliance (issue 8 i8c) is left off here: it lowers the sway (7.59 -> 7.18 mm at T = 0.2 s)
+  # but a push can leave a lasting 0.83 Hz lateral wobble (pushed at 10.15 s: never rejected, 0.00 s
+  # without it) and the 25.73 cm/s walk turned -3.77 deg; turn it on with
+  # {hip_roll_compliance: {enabled: true}} (README "ZMP preview: CoM swing, push rejection, thermal report").
+  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
   # lipm3d: no double support and re-planning from the observed CoM: falls within 2 s with the
   # shared defaults (stepping in place too); walks 20 s with the sagittal loop on and the swing
   # sole from the plan (the imu estimate: the kinematic one makes the T = 0.2 s sway run fall at 3.2 s).
