@@ -1,0 +1,269 @@
+"""The ``/gait/plan`` message serialized without building it: the gait node's publish path (issue 11).
+
+``trajectory_codec.plan_to_msg`` builds a ``MultiDOFJointTrajectory`` of Python message objects
+(7 transforms and 7 twists per point) and rclpy then serializes it: about 3 + 2 ms per plan of 44
+points here, every 20 ms of sim time. :func:`plan_to_cdr` writes the same bytes directly: a
+template per point count is made once from a real ``plan_to_msg`` message whose every float64
+field is set to a distinct marker (the marker's position in the serialized bytes is the field's
+offset, as in ``nao_sim_bridge.cdr_template``); each plan then fills all float64 fields with one
+vectorized write and the time stamps with ``struct``. The values are computed by the same
+expressions as ``trajectory_codec._point`` / ``_tf`` (scalar ``math``, so bit for bit the same
+floats), and ``publish(bytes)`` puts on the wire what ``publish(msg)`` put there
+(tests/test_plan_cdr.py compares against ``plan_to_msg`` + the CDR template's wire form).
+"""
+from __future__ import annotations
+
+import math
+import struct
+from typing import Dict
+
+import numpy as np
+from rclpy.serialization import serialize_message
+
+from nao_sim_bridge.cdr_template import _data_bytes
+from nao_sim_bridge.contract import PLAN_FRAMES
+
+from . import trajectory_codec as tc
+from .gait_api import Plan
+
+_NF = len(PLAN_FRAMES)
+_I = {name: i for i, name in enumerate(PLAN_FRAMES)}
+#: float64 values per point: per transform translation (x, y, z) and rotation (w, x, y, z),
+#: per twist linear (x, y, z) and angular (x, y, z)
+_PER_POINT = _NF * 7 + _NF * 6
+_STAMP_MARK = (0x1A2B3C4D, 0x0F1E2D3C)
+
+
+def _marker(k: int) -> float:
+    """The k-th marker: a large finite float64 with mantissa k (distinct, far from real values)."""
+    return struct.unpack("<d", struct.pack("<Q", 0x7FE0_0000_0000_0000 + k))[0]
+
+
+class _Template:
+    """Wire bytes of a plan message with ``n`` points and where each number goes."""
+
+    def __init__(self, n: int):
+        z = np.zeros((n, 4))
+        plan = Plan(t_s=np.arange(n) * 0.01, com=z[:, :3], zmp=z[:, :2], dcm=z[:, :2], l_sole=z, r_sole=z,
+                    support=np.zeros(n), torso_pitch=np.zeros(n))
+        msg = tc.plan_to_msg(plan, 0.0)
+        k = 0
+        msg.header.stamp.sec, msg.header.stamp.nanosec = _STAMP_MARK
+        for i, p in enumerate(msg.points):
+            p.time_from_start.sec, p.time_from_start.nanosec = 0x1A000000 + i, 0x0E000000 + i
+            for tf in p.transforms:
+                for v in (tf.translation, tf.rotation):
+                    for a in (("w", "x", "y", "z") if v is tf.rotation else ("x", "y", "z")):
+                        setattr(v, a, _marker(k))
+                        k += 1
+            for tw in p.velocities:
+                for v in (tw.linear, tw.angular):
+                    for a in ("x", "y", "z"):
+                        setattr(v, a, _marker(k))
+                        k += 1
+        blob = serialize_message(msg)
+        if blob[:2] != b"\x00\x01":
+            raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
+        # every float64 sits at an 8-aligned offset of the data after the 4-byte encapsulation
+        words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
+        where: Dict[int, int] = {}
+        for j, w in enumerate(words.tolist()):
+            where.setdefault(w, j)
+        bits = [struct.unpack("<Q", struct.pack("<d", _marker(j)))[0] for j in range(k)]
+        if any(b not in where for b in bits):
+            raise ValueError("plan_cdr: a float64 field of the plan layout was not found")
+        self.index = np.array([where[b] for b in bits], dtype=np.intp)
+        self.stamp_off = _find_stamp(blob, struct.pack("<iI", *_STAMP_MARK))
+        self.dur_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + i, 0x0E000000 + i)) for i in range(n)]
+        buf = bytearray(blob)
+        mask = _data_bytes(msg)
+        buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
+        for i, used in enumerate(mask):
+            if not used:
+                buf[4 + i] = 0
+        del buf[4 + len(mask):]
+        self.buf = buf
+        self.f64 = np.frombuffer(self.buf, dtype="<f8", offset=4, count=(len(self.buf) - 4) // 8)
+        self.values = np.zeros((n, _PER_POINT))
+
+
+def _find_stamp(blob: bytes, pattern: bytes) -> int:
+    i = blob.find(pattern)
+    if i < 0 or blob.find(pattern, i + 1) >= 0:
+        raise ValueError("plan_cdr: cannot locate a time stamp uniquely in the serialized plan")
+    return i
+
+
+_TEMPLATES: Dict[int, _Template] = {}
+
+
+def _quat(yaw: float, pitch: float):
+    """(w, x, y, z) of Rz(yaw) Ry(pitch): trajectory_codec._tf's expressions."""
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    return cy * cp, -sy * sp, cy * sp, sy * cp
+
+
+_Q0 = _quat(0.0, 0.0)
+
+
+def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
+    """The wire bytes of ``trajectory_codec.plan_to_msg(plan, answered_t_s)``."""
+    n = len(plan.t_s)
+    t = _TEMPLATES.get(n)
+    if t is None:
+        t = _TEMPLATES[n] = _Template(n)
+    com_vel = plan.com_vel if plan.com_vel is not None else np.full((n, 3), np.nan)
+    zmp_ref = plan.zmp_ref if plan.zmp_ref is not None else np.full((n, 2), np.nan)
+    ankle = plan.ankle_offset if plan.ankle_offset is not None else np.full((n, 2), np.nan)
+    flight = plan.flight if plan.flight is not None else np.zeros(n)
+    V = t.values
+    V[:] = 0.0
+    ts = plan.t_s.tolist()
+    com, zmp, dcm = plan.com.tolist(), plan.zmp.tolist(), plan.dcm.tolist()
+    ls, rs, sup, pitch = plan.l_sole.tolist(), plan.r_sole.tolist(), plan.support.tolist(), plan.torso_pitch.tolist()
+    cv, zr, an, fl = com_vel.tolist(), zmp_ref.tolist(), ankle.tolist(), flight.tolist()
+    buf = t.buf
+    for i in range(n):
+        row = V[i]
+        # transforms: translation (x, y, z), rotation (w, x, y, z), in PLAN_FRAMES order
+        tfs = ((com[i][0], com[i][1], com[i][2]) + _quat(0.0, pitch[i]),
+               (zmp[i][0], zmp[i][1], 0.0) + _Q0,
+               (zr[i][0], zr[i][1], 0.0) + _Q0,
+               (dcm[i][0], dcm[i][1], 0.0) + _Q0,
+               (ls[i][0], ls[i][1], ls[i][2]) + _quat(ls[i][3], 0.0),
+               (rs[i][0], rs[i][1], rs[i][2]) + _quat(rs[i][3], 0.0),
+               (sup[i], ls[i][3], rs[i][3]) + _Q0)
+        row[:_NF * 7] = [x for tf in tfs for x in tf]
+        o = _NF * 7
+        c = o + 6 * _I["com"]
+        row[c:c + 3] = cv[i]
+        ph = o + 6 * _I["phase"]
+        row[ph:ph + 5] = (pitch[i], ts[i], fl[i], an[i][0], an[i][1])
+        d = tc._duration(ts[i] - answered_t_s)
+        struct.pack_into("<iI", buf, t.dur_off[i], d.sec, d.nanosec)
+    st = tc.time_msg(answered_t_s)
+    struct.pack_into("<iI", buf, t.stamp_off, st.sec, st.nanosec)
+    t.f64[t.index] = V.ravel()
+    return bytes(buf)
+
+
+# ---------------------------------------------------------------- decoding (the state manager)
+class NotPlain(Exception):
+    """The bytes are not a clean plan in the plain layout: decode them the ordinary way
+    (``deserialize_message`` + ``trajectory_codec.plan_from_msg``), which also gives the reason."""
+
+
+class _Stamp:
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, sec: int, nanosec: int):
+        self.sec, self.nanosec = sec, nanosec
+
+
+class StampOnly:
+    """What ``node_util.step_index`` reads of a message: ``header.stamp``."""
+
+    def __init__(self, sec: int, nanosec: int):
+        self.header = self
+        self.stamp = _Stamp(sec, nanosec)
+
+
+_NAMES_CDR = None
+#: column order of validation.check_trajectory's rows from the CDR's per-frame float64 block
+#: (translation x y z, rotation x y z w, then the twist's linear x y z, angular x y z)
+_ROW_COLS = np.array([0, 1, 2, 6, 3, 4, 5])
+
+
+def _names_bytes() -> bytes:
+    out = bytearray(struct.pack("<I", _NF))
+    for name in PLAN_FRAMES:
+        while len(out) % 4:
+            out.append(0)
+        b = name.encode() + b"\x00"
+        out += struct.pack("<I", len(b)) + b
+    return bytes(out)
+
+
+def plan_from_cdr(data: bytes):
+    """(StampOnly, Plan) from the wire bytes of a ``/gait/plan`` message, with the checks of
+    ``trajectory_codec.plan_from_msg`` (the same validation functions on the same float64 values);
+    raises :class:`NotPlain` for anything else (another layout, accelerations, a failed check)."""
+    from nao_sim_bridge.validation import _check_block, check_plan_arrays, check_support
+    global _NAMES_CDR
+    if _NAMES_CDR is None:
+        _NAMES_CDR = _names_bytes()
+    try:
+        if data[:2] != b"\x00\x01":
+            raise NotPlain("not little-endian CDR")
+        sec, nsec = struct.unpack_from("<iI", data, 4)
+        (flen,) = struct.unpack_from("<I", data, 12)
+        pos = 16 + flen                                    # frame_id (not checked by the codec either)
+        pos = 4 + -(-(pos - 4) // 4) * 4
+        nb = len(_NAMES_CDR)
+        if data[pos:pos + nb] != _NAMES_CDR:
+            raise NotPlain("joint_names")
+        pos += nb
+        pos = 4 + -(-(pos - 4) // 4) * 4
+        (n,) = struct.unpack_from("<I", data, pos)
+        pos += 4
+        if not 1 <= n <= int(tc.LIMITS["trajectory_points_max"]):
+            raise NotPlain("point count")
+        tf = np.empty((n, _NF * 7))
+        vel = np.empty((n, _NF * 6))
+        for i in range(n):
+            pos = 4 + -(-(pos - 4) // 4) * 4
+            (ntf,) = struct.unpack_from("<I", data, pos)
+            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            if ntf != _NF:
+                raise NotPlain("transforms")
+            tf[i] = np.frombuffer(data, "<f8", _NF * 7, pos)
+            pos += _NF * 56
+            (nv,) = struct.unpack_from("<I", data, pos)
+            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            if nv != _NF:
+                raise NotPlain("velocities")
+            vel[i] = np.frombuffer(data, "<f8", _NF * 6, pos)
+            pos += _NF * 48
+            (na,) = struct.unpack_from("<I", data, pos)
+            if na != 0:
+                raise NotPlain("accelerations")
+            pos += 4 + 8                                   # + time_from_start (not read by the codec)
+        if pos > len(data) or len(data) - pos >= 8:
+            raise NotPlain("length")
+    except (struct.error, ValueError):                    # ValueError: np.frombuffer past the end
+        raise NotPlain("truncated") from None
+    # validation.check_trajectory's rows: (point, frame) x (translation, rotation w x y z, linear, angular)
+    rows = np.empty((n * _NF, 13))
+    rows[:, :7] = tf.reshape(n * _NF, 7)[:, _ROW_COLS]
+    rows[:, 7:] = vel.reshape(n * _NF, 6)
+    lim = tc.LIMITS
+    bounds = np.array([lim["position_abs_max_m"]] * 3 + [1.0 + 1e-9] * 4 + [lim["velocity_abs_max"]] * 6,
+                      dtype=float)
+    R = rows.reshape(n, _NF, 13)
+    ph, cm = R[:, _I["phase"]], R[:, _I["com"]]
+    sup, pitch, t, flight = ph[:, 0].copy(), ph[:, 7].copy(), ph[:, 8].copy(), ph[:, 9].copy()
+    ankle = ph[:, 10:12].copy()
+    com, com_vel = cm[:, 0:3].copy(), cm[:, 7:10].copy()
+    zmp, zmp_ref, dcm = (R[:, _I[k], 0:2].copy() for k in ("zmp", "zmp_ref", "dcm"))
+    l = np.concatenate([R[:, _I["l_sole"], 0:3], ph[:, 1:2]], axis=1)
+    r = np.concatenate([R[:, _I["r_sole"], 0:3], ph[:, 2:3]], axis=1)
+    try:
+        _check_block(rows, bounds, True, PLAN_FRAMES, ("translation",) * 3 + ("rotation",) * 4 + ("velocity",) * 6)
+        check_plan_arrays({"com": com, "l_sole": l, "r_sole": r, "zmp": zmp, "support": sup,
+                           "torso_pitch": pitch, "sample time": t, "flight": flight},
+                          {"com velocity": com_vel, "zmp_ref": zmp_ref, "dcm": dcm, "ankle_offset": ankle})
+        check_support(sup)
+        stamp = StampOnly(sec, nsec)
+        from nao_sim_bridge.validation import stamp_ns as valid_stamp_ns
+        t_stamp = valid_stamp_ns(stamp) * 1e-9
+    except ValueError:
+        raise NotPlain("a check failed") from None
+    if n > 1 and np.any(np.diff(t) <= 0):
+        raise NotPlain("times")
+    horizon = float(lim["trajectory_horizon_max_s"])
+    if abs(t[0] - t_stamp) > horizon or abs(t[-1] - t_stamp) > horizon:
+        raise NotPlain("stamp window")
+    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
+                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
+                       flight=flight if np.any(flight != 0) else None)
