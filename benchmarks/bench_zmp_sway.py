@@ -2,7 +2,7 @@
 scenario, 0.1 m/s) and the 0.8 N s push rejection per stabilizer variant (issue 8 i8c), with the
 scenario runner's own figures (scenarios.make_spec / run_batch / figures -> metrics.py).
 Usage: python3 benchmarks/bench_zmp_sway.py [--duration 10] [--scenarios sway forward push]
-[--variants base const_ff hrc ...]"""
+[--push-t 10.15] [--variants base const_ff hrc ...]"""
 from __future__ import annotations
 
 import argparse
@@ -52,13 +52,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="sim seconds per run (push: at half)")
     ap.add_argument("--scenarios", nargs="+", default=["sway", "forward"], choices=["sway", "forward", "forward_thesis", "sideward", "sideward_thesis", "push"])
+    ap.add_argument("--push-t", type=float, default=None, help="push start [s] (default: the scenario's, mid-run)")
     ap.add_argument("--variants", nargs="+", default=["base", "const_ff", "hrc"], choices=list(VARIANTS))
     a = ap.parse_args(argv)
     cfg = S.runner_config()
     for name in a.variants:
         g, s = VARIANTS[name]
         for sc in a.scenarios:
-            spec = S.make_spec("zmp_preview", sc, cfg, duration_s=a.duration)
+            push = None
+            if sc == "push" and a.push_t is not None:
+                push = dict(cfg["scenarios"]["push"]["push"], t_s=a.push_t)
+                push.pop("at_fraction", None)
+            spec = S.make_spec("zmp_preview", sc, cfg, duration_s=a.duration, push=push)
             spec.config = copy.deepcopy(spec.config)
             for k, v in g.items():
                 spec.config["gait_config"].setdefault(k, {}).update(v) if isinstance(v, dict) \
