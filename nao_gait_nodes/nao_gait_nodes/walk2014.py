@@ -36,7 +36,19 @@ execute it:
   ``switch_timeout_fraction``·T ("if > 3T we switch to try to revive").
 * step period rules: nominal T = BASE_WALK_PERIOD + gain·|left|/max_left,
   clipped to [min_step_period_s, max_step_period_s]; the FSR ends each step
-  inside [switch_min_fraction·T, switch_timeout_fraction·T].
+  inside [switch_min_fraction·T, switch_timeout_fraction·T]. So T shapes the
+  profiles but does not set the step period: the weight shift does (on the
+  simulated NAO the steps last ~0.24 s for T = 0.15, 0.2 and 0.23 s; the 0.2 s
+  step of the thesis's sway run cannot be imposed by this rule).
+* late switch (``late_switch_overrun_fraction``, not in rUNSWift): rUNSWift's
+  profiles end at T (linearStep clips at 1), so when the FSR switch comes later
+  the body stops over the support foot and restarts at full speed after the
+  switch. Here the forward profile may run on at its speed for up to that
+  fraction of T (both feet down, the landed swing sole fixed). The speed step
+  tipped the new support foot onto its heel, where on one corner contact it
+  pivoted in yaw (the 0.3277 m/s fall, issue 8 part B).
+* COM_OFFSET grows with the forward step speed (``com_offset_forward_gain_s``,
+  not in rUNSWift; it changes over each step on the smooth profile).
 * pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
   (:class:`FirstOrderFilter`, exact zero-order-hold discretisation by default,
   Tustin on request).
@@ -212,26 +224,37 @@ class W14Phase:
     yaw1: float            # swing sole yaw at the end
     lift_m: float
     z_ground: float
-    com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base [m]
+    com_offset_x: float = 0.0   # COM_OFFSET: CoM ahead of the body base at the end of the step [m]
+    com_offset_x0: Optional[float] = None   # ... at its start (None: the same); moved over on the smooth profile
+    overrun: float = 0.0        # late switch: the body keeps its forward speed for up to this fraction of T
 
     def base(self, t):
-        """Body base (x, y) world, without the sway."""
-        phi = np.clip((np.asarray(t, dtype=float) - self.t0) / self.T, 0.0, 1.0)
-        lin, smo = phi, smooth_step(phi)
+        """Body base (x, y) world, without the sway. Past T (the FSR switch is late) the forward
+        profile goes on at its speed for up to ``overrun`` · T (both feet down), then holds."""
+        phi_raw = (np.asarray(t, dtype=float) - self.t0) / self.T
+        phi = np.clip(phi_raw, 0.0, 1.0)
+        lin, smo = np.clip(phi_raw, 0.0, 1.0 + self.overrun), smooth_step(phi)
         rel = np.stack([self.rel_s0[0] + (self.rel_s1[0] - self.rel_s0[0]) * lin,
                         self.rel_s0[1] + (self.rel_s1[1] - self.rel_s0[1]) * smo], axis=-1)
         return self.support[:2] - rel @ _rot(self.support[3]).T
 
     def com_xy(self, t):
         """Body (CoM) = base + the forward CoM offset (support frame axes); no imposed lateral sway."""
-        return self.base(t) + _rot(self.support[3]) @ np.array([self.com_offset_x, 0.0])
+        off = self.com_offset_x
+        if self.com_offset_x0 is not None and self.com_offset_x0 != off:
+            phi = np.clip((np.asarray(t, dtype=float) - self.t0) / self.T, 0.0, 1.0)
+            off = self.com_offset_x0 + (off - self.com_offset_x0) * smooth_step(phi)
+        off = np.asarray(off, dtype=float)
+        ax = _rot(self.support[3])[:, 0]
+        return self.base(t) + (off[..., None] * ax if off.ndim else off * ax)
 
     def swing(self, t):
         t = np.asarray(t, dtype=float)
         phi = np.clip((t - self.t0) / self.T, 0.0, 1.0)
         smo = smooth_step(phi)[..., None]
         rel = self.rel_w0 + (self.rel_w1 - self.rel_w0) * smo
-        xy = self.base(t) + rel @ _rot(self.support[3]).T
+        # landed (phi = 1): the swing sole stays where it touched down while the body moves on
+        xy = self.base(np.minimum(t, self.t0 + self.T)) + rel @ _rot(self.support[3]).T
         yaw = self.swing0[3] + _wrap(self.yaw1 - self.swing0[3]) * smo[..., 0]
         z = self.z_ground + (self.swing0[2] - self.z_ground) * (1 - smo[..., 0]) + self.lift_m * lift_profile(phi)
         return np.column_stack([xy, z, yaw]) if xy.ndim > 1 else np.array([xy[0], xy[1], z, yaw])
@@ -249,9 +272,11 @@ class Walk2014Gait:
         c = self.cfg
         _positive(c, "g_mps2", "com_height_m", "step_duration_s", "foot_spacing_m", "pressure_omega_c_radps",
                   "fsr_dt_s", "gyro_dt_s", "gyro_omega_c_radps", "horizon_s", "plan_dt_s", "sway_origin_distance_m",
-                  "switch_timeout_fraction", "min_step_period_s", "max_step_period_s")
+                  "switch_timeout_fraction", "min_step_period_s", "max_step_period_s", "period_left_max_mps")
         if c["min_step_period_s"] > c["max_step_period_s"]:
             raise ValueError("need min_step_period_s <= max_step_period_s")
+        if not (math.isfinite(c["late_switch_overrun_fraction"]) and c["late_switch_overrun_fraction"] >= 0):
+            raise ValueError(f"late_switch_overrun_fraction must be >= 0, got {c['late_switch_overrun_fraction']!r}")
         if not 0 <= c["switch_min_fraction"] < c["switch_timeout_fraction"]:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
@@ -293,11 +318,11 @@ class Walk2014Gait:
         return self._phase
 
     def period(self, vy: float) -> float:
-        """Nominal step period T = BASE_WALK_PERIOD + gain · |left| / max_left (Walk2014: longer
+        """Nominal step period T = BASE_WALK_PERIOD + gain · |left| / MAX_LEFT (Walk2014: longer
         steps when side-stepping), clipped to [min_step_period_s, max_step_period_s]. The FSR ends
         the step between switch_min_fraction · T and switch_timeout_fraction · T."""
         c = self.cfg
-        T = c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["max_speed_y_mps"]
+        T = c["step_duration_s"] + c["period_left_gain_s"] * abs(vy) / c["period_left_max_mps"]
         return float(np.clip(T, c["min_step_period_s"], c["max_step_period_s"]))
 
     def plan(self, t_s: float, state: RobotState) -> Plan:
@@ -432,7 +457,13 @@ class Walk2014Gait:
         return W14Phase(side=side, t0=t_sw, T=T, support=new_support, swing0=new_swing0,
                         rel_s0=rel_s0, rel_w0=rel_w0, rel_s1=rel_s1, rel_w1=rel_w1,
                         yaw1=_wrap(new_support[3] + turn), lift_m=lift,
-                        z_ground=float(new_support[2]), com_offset_x=self.cfg["com_offset_x_m"])
+                        z_ground=float(new_support[2]), com_offset_x=self._com_offset(vx),
+                        com_offset_x0=ph.com_offset_x, overrun=float(c["late_switch_overrun_fraction"]))
+
+    def _com_offset(self, vx: float) -> float:
+        """COM_OFFSET [m] for a step of forward speed vx: com_offset_x_m + com_offset_forward_gain_s · max(vx, 0)."""
+        c = self.cfg
+        return float(c["com_offset_x_m"] + c["com_offset_forward_gain_s"] * max(float(vx), 0.0))
 
     def _stops_at_switch(self, ph: W14Phase, t_s: float) -> bool:
         """Stop on a zero command (Walk2014 STOPPING -> STANDING): at a support switch where the
