@@ -83,7 +83,7 @@ ground_truth_period_s: 0.005    # the bridge's ground-truth period (period_mid_s
 
 # Small sweeps (--sweep): the highest command each gait walks 20 s with, and the survived impulse.
 sweep:
-  forward_mps: [0.10, 0.15, 0.20, 0.25, 0.30]
+  forward_mps: [0.10, 0.15, 0.20, 0.25, 0.30, 0.325, 0.35]   # up to past the thesis's fastest (32.77 cm/s)
   sideward_mps: [0.05, 0.075, 0.10, 0.125, 0.15]
   duration_s: 20.0
   impulse_Ns: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]   # 0.1 s lateral pushes (+y) while walking forward
