@@ -183,7 +183,13 @@ def test_malformed_flood_changes_nothing(ros_domain, procs, tmp_path):
         bridge = start_walk_graph(procs, tmp_path, gait, command, duration)
         sm, gait_proc = procs.procs[-3], procs.procs[-2]
         assert probe.spin_until(lambda: len(probe.messages["/ground_truth/com"]) > 20, 120), "walk did not start"
+        # the nodes' readers may match after the walk has begun (DDS discovery): hold the lockstep
+        # bridge until every fuzzed topic has its reader, so the walking phase below gets the same
+        # share of the walk however fast this machine runs the graph (in one CI run it had passed
+        # 2/3 of the walk before the readers matched: 25 messages reached a walking robot)
+        assert probe.call(SetBool, "/sim/pause", SetBool.Request(data=True)).success
         assert probe.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 30)
+        assert probe.call(SetBool, "/sim/pause", SetBool.Request(data=False)).success
         sent = 0
         per_node = {"bridge": 0, "sm": 0, "gait": 0}
         owner = {"/gait/reference": "bridge", "/push": "bridge", "/joint_targets": "bridge",
