@@ -13,6 +13,13 @@ Two parts, both batch runs from t = 0 (run_scenario, the default configs):
   pitch / yaw, CoM height and velocity, foot loads and the stabilizer's tau_virt; the flight phases
   (metrics.flight_phases) and metrics.servo_saturation over the window.
 
+Measured (i8e, /work/wt/reports/i8e.md): a chaotic margin, not a resonance. A 1e-5 m/s change of the
+command grows about x12 per second (4.7 mm of torso position at 5 s). Falls at 0.1499 (5.09 s),
+0.15 (17.09 s) and 0.15495 (7.56 s), while 0.14999, 0.15001, 0.1548 and 0.15505 walk (3 of 35 runs
+in 0.1448-0.1552; 0 of 62 elsewhere in 0.10-0.30). Each fall: the swing sole lands 1.5-2.5 cm short
+with both feet nearly unloaded, a flight (the CoM rises about 2 cm), an edge landing with the feet
+spinning in yaw, and a roll over.
+
 Usage: python3 benchmarks/bench_zmp_knife_edge.py --sweep 0.145 0.1499 0.15 0.15001 0.155 --jobs 2
        python3 benchmarks/bench_zmp_knife_edge.py --chain 0.15 --window 3
 """
