@@ -31,7 +31,7 @@ from nao_sim_bridge import contract
 from nao_sim_bridge.validation import (CycleWindow, check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
                                        load_limits)
 
-from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, sensor_frame,
+from .node_util import (TierDiagnostics, declare_from_yaml, optional_yaml, follow_reset, run_node, sensor_frame,
                         step_index)
 from .sync import StampSync
 from .gaits import registered_gaits
@@ -91,7 +91,7 @@ class GaitNode(Node):
         self.uses_fsr_history = bool(getattr(self.tier.gait, "uses_fsr_history", False))
         if self.uses_fsr_history:
             contract_subscription(self, FSR_5MS, self._on_fsr_5ms)
-        contract_subscription(self, "/events", self._on_event)
+        contract_subscription(self, "/events", lambda m: follow_reset(self, m, "gait planner"))
         self.create_timer(0.1, self._check_prediction_wait)
         self.get_logger().info(f"gait planner up: gait={p['gait']} lockstep={p['lockstep']}")
 
@@ -106,14 +106,6 @@ class GaitNode(Node):
         self.last_k = -1        # last sample planned
         self.last_plan = None   # its serialized message, repeated if the sample is resent
         self.waiting_since = None
-
-    def _on_event(self, msg) -> None:
-        """Follow a bridge reset (its ``reset`` event with a new reset_id): start over."""
-        rid = reset_id(msg)
-        if rid is not None and rid > self.reset_seen:
-            self.reset_seen = rid
-            self._reset_state()
-            self.get_logger().info(f"bridge reset {rid}: gait planner restarts")
 
     def _check_input(self, name: str, msg) -> None:
         lim = self.limits

@@ -127,3 +127,13 @@ def reset_id(msg) -> int | None:
             except ValueError:
                 return None
     return None
+
+
+def follow_reset(node, msg, what: str) -> None:
+    """A tier node's /events callback: on the bridge's ``reset`` event with a reset_id newer than
+    ``node.reset_seen``, remember it, call ``node._reset_state()`` and log that ``what`` restarts."""
+    rid = reset_id(msg)
+    if rid is not None and rid > node.reset_seen:
+        node.reset_seen = rid
+        node._reset_state()
+        node.get_logger().info(f"bridge reset {rid}: {what} restarts")

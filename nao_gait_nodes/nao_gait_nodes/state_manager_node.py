@@ -26,7 +26,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from . import trajectory_codec as tc
 from .plan_cdr import NotPlain, plan_from_cdr
-from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, reset_id, run_node, step_index
+from .node_util import TierDiagnostics, declare_from_yaml, optional_yaml, follow_reset, run_node, step_index
 from .tiers import StateManagerTier
 
 DEFAULTS = package_config(__file__, "state_manager_node")
@@ -63,7 +63,7 @@ class StateManagerNode(Node):
         # the plan as bytes: plan_cdr decodes the plain layout without building message objects
         contract_subscription(self, "/gait/plan", self._on_plan, raw=True)
         contract_subscription(self, "/stabilizer/state", self._on_tick)
-        contract_subscription(self, "/events", self._on_event)
+        contract_subscription(self, "/events", lambda m: follow_reset(self, m, "state manager"))
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
                                     "state_manager (5 ms tier)", p["dt_s"], contract_publisher(self, "/events"))
         self.pub_pred = contract_publisher(self, "/gait/predicted_state")
@@ -84,14 +84,6 @@ class StateManagerNode(Node):
         self.lost_in_row = 0
         self.last_plan_k = -1  # stamp (step) of the newest plan taken
         self.planner_lost = False
-
-    def _on_event(self, msg) -> None:
-        """The tiers follow a bridge reset (its ``reset`` event with a new reset_id)."""
-        rid = reset_id(msg)
-        if rid is not None and rid > self.reset_seen:
-            self.reset_seen = rid
-            self._reset_state()
-            self.get_logger().info(f"bridge reset {rid}: state manager restarts")
 
     def _check_plan_wait(self) -> None:
         """Lockstep: a tick that waited plan_timeout_s for its plan goes on with the last good one."""
