@@ -20,7 +20,7 @@ from typing import Dict
 import numpy as np
 from rclpy.serialization import serialize_message
 
-from nao_sim_bridge.cdr_template import _data_bytes
+from nao_sim_bridge.cdr_template import _data_bytes, _find_once
 from nao_sim_bridge.contract import PLAN_FRAMES
 
 from . import trajectory_codec as tc
@@ -88,10 +88,13 @@ class _Template:
 
 
 def _find_stamp(blob: bytes, pattern: bytes) -> int:
-    i = blob.find(pattern)
-    if i < 0 or blob.find(pattern, i + 1) >= 0:
-        raise ValueError("plan_cdr: cannot locate a time stamp uniquely in the serialized plan")
-    return i
+    return _find_once(blob, pattern, "a time stamp of the plan")
+
+
+def _align(pos: int, n: int) -> int:
+    """Byte offset ``pos`` of the wire bytes rounded up to CDR's n-byte alignment, which counts
+    from the data after the 4-byte encapsulation header."""
+    return 4 + -(-(pos - 4) // n) * n
 
 
 _TEMPLATES: Dict[int, _Template] = {}
@@ -199,12 +202,12 @@ def plan_from_cdr(data: bytes):
         sec, nsec = struct.unpack_from("<iI", data, 4)
         (flen,) = struct.unpack_from("<I", data, 12)
         pos = 16 + flen                                    # frame_id (not checked by the codec either)
-        pos = 4 + -(-(pos - 4) // 4) * 4
+        pos = _align(pos, 4)
         nb = len(_NAMES_CDR)
         if data[pos:pos + nb] != _NAMES_CDR:
             raise NotPlain("joint_names")
         pos += nb
-        pos = 4 + -(-(pos - 4) // 4) * 4
+        pos = _align(pos, 4)
         (n,) = struct.unpack_from("<I", data, pos)
         pos += 4
         if not 1 <= n <= int(tc.LIMITS["trajectory_points_max"]):
@@ -212,15 +215,15 @@ def plan_from_cdr(data: bytes):
         tf = np.empty((n, _NF * 7))
         vel = np.empty((n, _NF * 6))
         for i in range(n):
-            pos = 4 + -(-(pos - 4) // 4) * 4
+            pos = _align(pos, 4)
             (ntf,) = struct.unpack_from("<I", data, pos)
-            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            pos = _align(pos + 4, 8)       # past the count, to the first float64
             if ntf != _NF:
                 raise NotPlain("transforms")
             tf[i] = np.frombuffer(data, "<f8", _NF * 7, pos)
             pos += _NF * 56
             (nv,) = struct.unpack_from("<I", data, pos)
-            pos = 4 + -(-(pos + 4 - 4) // 8) * 8
+            pos = _align(pos + 4, 8)       # past the count, to the first float64
             if nv != _NF:
                 raise NotPlain("velocities")
             vel[i] = np.frombuffer(data, "<f8", _NF * 6, pos)
