@@ -48,20 +48,14 @@ def test_read_yaml_returns_a_copy(tmp_path):
 
 
 def _plain_cell_forces(sim, side):
-    """The FSR split as it was before issue 11: two full Newton steps from (0.5, 0.5)."""
+    """The FSR split as it was before issue 11: two full Newton steps from (0.5, 0.5), each from
+    the step's own constants (the fast path takes the first step's from the per-foot cache)."""
     F, x, y = sim.contact_wrench(side)
     if F <= 0.0:
         return (0.0, 0.0, 0.0, 0.0)
-    (flx, fly), (frx, fry), (blx, bly), (brx, bry) = sim._cells_t[side]
     u = v = 0.5
     for _ in range(2):
-        qx = (1 - u) * (1 - v) * brx + (1 - u) * v * blx + u * (1 - v) * frx + u * v * flx
-        qy = (1 - u) * (1 - v) * bry + (1 - u) * v * bly + u * (1 - v) * fry + u * v * fly
-        aux = (1 - v) * (frx - brx) + v * (flx - blx)
-        auy = (1 - v) * (fry - bry) + v * (fly - bly)
-        avx = (1 - u) * (blx - brx) + u * (flx - frx)
-        avy = (1 - u) * (bly - bry) + u * (fly - fry)
-        det = aux * avy - avx * auy
+        qx, qy, aux, auy, avx, avy, det = sim._newton_step_consts(sim._cells_t[side], u, v)
         ex, ey = x - qx, y - qy
         u += (ex * avy - avx * ey) / det
         v += (aux * ey - ex * auy) / det
