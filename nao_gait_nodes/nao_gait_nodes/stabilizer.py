@@ -286,7 +286,7 @@ class Stabilizer:
 
     # ------------------------------------------------------------------ hip-roll compliance
     def _hip_roll_compliance_config(self, hc: dict):
-        """(delta_full [rad],) of the support hip-roll servo-compliance compensation, or None (off).
+        """delta_full [rad] of the support hip-roll servo-compliance compensation, or None (off).
 
         delta_full = tau_g / kp: the static sag of a position servo of stiffness kp [N m/rad]
         under the expected single-support gravity torque tau_g [N m] at the support hip roll
@@ -303,7 +303,7 @@ class Stabilizer:
         kp, tau = float(kp), float(hc["torque_Nm"])
         if kp <= 0 or tau < 0:
             raise ValueError("hip_roll_compliance: kp_Nm_per_rad must be > 0 and torque_Nm >= 0")
-        return (tau / kp,)
+        return tau / kp
 
     def hip_roll_compliance_offsets(self, ref: Reference) -> dict:
         """{"LHipRoll": rad, "RHipRoll": rad} added to the IK targets (see _hip_roll_compliance)."""
@@ -332,7 +332,7 @@ class Stabilizer:
         1 with the whole load on this leg. So the offset ramps in and out with the planned weight
         shift of double support instead of switching at lift-off and touch-down (the constant
         support_hip_roll_rad switches with the reference's support flag)."""
-        delta = self._hrc[0]
+        delta = self._hrc
         lx, ly = r.l_sole[0], r.l_sole[1]
         ex, ey = lx - r.r_sole[0], ly - r.r_sole[1]
         d2 = ex * ex + ey * ey
