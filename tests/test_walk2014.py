@@ -293,6 +293,29 @@ def test_gyro_feedback_offsets_support_ankle():
     assert p.ankle_offset.shape == (len(p.t_s), 2)
 
 
+def test_gyro_feedback_damps_the_sagittal_sway():
+    """Issue 8 part K: the pitch feedback has rUNSWift's sign. gyro y > 0 is the torso pitching
+    forward (nose down, torso frame x forward, z up) and +AnklePitch is toe down, so a forward pitch
+    rate must give a toe-down offset (the CoP moves forward under the falling body) and a backward
+    one toe up. The old negative gain did the opposite and fell at 0.3277 m/s (17.50 s)."""
+    g = Walk2014Gait()
+    forward = g.ankle_feedback(np.array([0.0, 0.5]))
+    backward = g.ankle_feedback(np.array([0.0, -0.5]))
+    assert forward[0] > 0 > backward[0]
+    assert forward[0] == pytest.approx(CFG["k_ankle_pitch"] * 0.5)
+    # B-Human's separate backward factor; null = the same gain both ways (checked above)
+    assert CFG["k_ankle_pitch_backward"] is None
+    g2 = Walk2014Gait({"k_ankle_pitch_backward": 0.05})
+    assert g2.ankle_feedback(np.array([0.0, -0.5]))[0] == pytest.approx(-0.025)
+    assert g2.ankle_feedback(np.array([0.0, 0.5]))[0] == pytest.approx(CFG["k_ankle_pitch"] * 0.5)
+    # the clamp
+    lim = CFG["max_ankle_offset_rad"]
+    assert g.ankle_feedback(np.array([100.0, 100.0])) == pytest.approx([lim, lim])
+    for bad in ({"k_ankle_pitch_backward": "x"}, {"k_ankle_pitch": None}, {"k_ankle_roll": float("nan")}):
+        with pytest.raises(ValueError):
+            Walk2014Gait(bad)
+
+
 def test_sideward_walk_and_bad_input():
     g, plans = _walk((0.0, 0.1, 0.0), 4.0)
     assert plans[-1].com[0, 1] - plans[50].com[0, 1] > 0.15

@@ -95,7 +95,10 @@ gait:
   single_support_height_m: 0.002
   swing_detect_height_m: 0.008  # a swing is a run above the value before that rises above this somewhere
   weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
-  walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains)
+  walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains, but the pitch gain:)
+  walk2014_k_ankle_pitch: -0.02 # the pitch gain the dmp gait was measured with (Walk2014's until issue 8 part K, which found
+                                # that sign anti-damps the sagittal sway and made Walk2014's +0.02); kept for the dmp gait,
+                                # whose figures and bag (bags/walk_dmp) were recorded with it; +0.02 is not measured here
 # ---------------------------------------------------------------- PoWER (power.py)
 power:
   primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)

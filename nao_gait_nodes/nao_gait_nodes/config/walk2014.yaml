@@ -75,11 +75,21 @@ fsr_dt_s: 0.005               # sample period of the filter: the state manager's
 # gyro feedback on the support ankle: offset = k * filtered gyro
 gyro_dt_s: 0.02               # the gyro filter runs once per plan (the planner period; its first sample's dt)
 gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 10 ms (paper) = -ln(0.8)/0.01
-# Measured on the simulated NAO (batch, 20 s, 0.15 m/s forward and 0.05 m/s sideward), once the
-# stabilizer applies the offsets: pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fall or slow
-# down forward walking (falls at 2.5-10 s); roll +0.02 alone walks (7.3 cm/s); pitch -0.02 with
-# roll +0.02 walks both ways (10.2 cm/s forward, 4.3 cm/s sideward; without feedback 9.7 / 4.5).
-k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]
+# History: first measured with the URDF-effort servos (batch, 20 s, 0.15 m/s forward and 0.05 m/s
+# sideward): pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fell or slowed down forward walking; roll
+# +0.02 alone walked; pitch -0.02 with roll +0.02 walked both ways. With the DS6 servos (issue 8) the
+# pitch sign is the rUNSWift one (below; issue 8 part K).
+k_ankle_pitch: 0.02           # ankle pitch offset per gyro y [rad per rad/s] (value chosen, measured; sign as rUNSWift's
+                              # gyroY/25 and B-Human's gyroForwardBalanceFactor 0.02-0.05): gyro y > 0 = the torso pitching
+                              # forward (nose down, torso frame), +AnklePitch = toe down, so k > 0 moves the CoP under
+                              # the forward-falling body and damps the sagittal sway. It was -0.02 until issue 8 part K
+                              # (measured at 0.15 m/s with the old servos), which anti-damps it: the pitch swing grew over
+                              # 4-5 steps (+16 / -19 / +28 deg) into the 0.3277 m/s fall at 17.50 s. Batch 20 s from t = 0
+                              # (benchmarks/walk2014_margin.py, ladder 0.30/0.31/0.32/0.3277/0.34 forward + 0.1043 sideward):
+                              # -0.02 falls 3 of 5 forward, 0 falls 0 of 5 (finer ladder 0.315-0.35: 2 of 5), 0.02 none of
+                              # 10 (0.30-0.35) and walks 0.09-0.12 sideward, 0.03 and 0.05 fall 1 of 5 each
+k_ankle_pitch_backward: null  # the gain while the torso pitches back (gyro y < 0); null = k_ankle_pitch (rUNSWift). B-Human's
+                              # release uses a larger backward factor (0.1 against 0.05 forward on the V6)
 k_ankle_roll: 0.02            # ankle roll offset per gyro x [rad per rad/s]
 max_ankle_offset_rad: 0.15    # clamp of the feedback offsets
 # No imposed sway (the sway arises from lifting the feet). Kept for the reference figure

@@ -65,7 +65,10 @@ execute it:
 * pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
   (:class:`FirstOrderFilter`, exact zero-order-hold discretisation by default,
   Tustin on request).
-* gyro feedback on the support ankle: pitch/roll offsets = k · filtered gyro.
+* gyro feedback on the support ankle: pitch/roll offsets = k · filtered gyro
+  (:meth:`Walk2014Gait.ankle_feedback`; k_ankle_pitch > 0: toe down while the torso pitches
+  forward, as rUNSWift's and B-Human's code; the negative gain used before issue 8 part K pushed
+  the CoP back under a forward-falling body and grew the sagittal sway into the 17.5 s fall).
   The Plan carries them in ``plan.ankle_offset`` (pitch, roll per sample, for the current
   step; the side is ``plan.support``); the stabilizer adds them to the support ankle joints.
 * ``plan.support`` is 0 (double support) while the swing sole is planned lower
@@ -318,6 +321,11 @@ class Walk2014Gait:
             raise ValueError("need 0 <= switch_min_fraction < switch_timeout_fraction")
         if c["lateral_stride_period"] not in ("nominal", "measured"):
             raise ValueError(f"lateral_stride_period must be 'nominal' or 'measured', got {c['lateral_stride_period']!r}")
+        for key in ("k_ankle_pitch", "k_ankle_roll", "k_ankle_pitch_backward"):
+            v = c[key]
+            if not (v is None and key == "k_ankle_pitch_backward") and not (
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+                raise ValueError(f"{key} must be a finite number{' or null' if key.endswith('backward') else ''}, got {v!r}")
         #: the running mean of the FSR-measured step periods is kept (and used by a stride or the body profile)
         self._uses_measured_period = bool(c["stride_uses_measured_period"] or c["body_spans_measured_period"]
                                           or c["lateral_stride_period"] == "measured")
@@ -417,9 +425,23 @@ class Walk2014Gait:
             t_sw = phases[-1].t0 + phases[-1].T_end
         ends = [p.t0 for p in phases[1:]] + [math.inf]
         c = self.cfg
-        off = np.clip(np.array([c["k_ankle_pitch"] * g_f[1], c["k_ankle_roll"] * g_f[0]]),
-                      -c["max_ankle_offset_rad"], c["max_ankle_offset_rad"])
-        return self._sample(phases, ends, t_s, t_end, off)
+        return self._sample(phases, ends, t_s, t_end, self.ankle_feedback(g_f))
+
+    def ankle_feedback(self, gyro_filtered) -> np.ndarray:
+        """Walk2014's sagittal / coronal balance: support-ankle (pitch, roll) offsets [rad] from the
+        filtered gyro (x, y) [rad/s], clipped to ± max_ankle_offset_rad.
+
+        pitch = k · ω_y with k = k_ankle_pitch while the torso pitches forward (ω_y > 0, nose down)
+        and k_ankle_pitch_backward (null: the same) while it pitches back, as B-Human's release of
+        Walk2014Generator (gyroForward/BackwardBalanceFactor; rUNSWift: one factor). With k > 0 a
+        forward pitch rate gives toe down (+AnklePitch), which moves the CoP forward under the
+        falling body: the term damps the sagittal sway. roll = k_ankle_roll · ω_x."""
+        c = self.cfg
+        wy = float(gyro_filtered[1])
+        k_back = c["k_ankle_pitch"] if c["k_ankle_pitch_backward"] is None else c["k_ankle_pitch_backward"]
+        k_pitch = c["k_ankle_pitch"] if wy >= 0 else k_back
+        return np.clip(np.array([k_pitch * wy, c["k_ankle_roll"] * float(gyro_filtered[0])]),
+                       -c["max_ankle_offset_rad"], c["max_ankle_offset_rad"])
 
     def _fsr_samples(self, t_s: float, state: Optional[RobotState]):
         """The FSR samples to process at this plan: the 5 ms history when the state carries it,

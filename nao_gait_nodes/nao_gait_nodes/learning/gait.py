@@ -15,7 +15,8 @@ is the torso plus the model's fixed CoM offset. The stabilizer's IK maps the sol
 leg angles (IK∘FK is the identity on the flat-footed demonstrations; tested), and keeps the robot
 balanced. As in the thesis ("Model: Walk2014") Walk2014's feedback is added: its filtered-gyro
 offsets on the support ankle, through :class:`nao_gait_nodes.gaits.walk2014.FirstOrderFilter` with the
-gains of ``config/walk2014.yaml``. Walk2014's FSR switching is not used: the primitives fix the
+gains of ``config/walk2014.yaml`` (the pitch gain: ``gait.walk2014_k_ankle_pitch`` in learning.yaml,
+the one this gait was measured with). Walk2014's FSR switching is not used: the primitives fix the
 timing. The walk command is ignored: the primitives are the motion (``set_command`` only records it).
 """
 from __future__ import annotations
@@ -269,7 +270,7 @@ class DmpGait:
         gyro = np.zeros(2) if state is None else np.asarray(state.gyro, float).reshape(-1)[:2]
         g_f = np.asarray(self.gyro_filter.update(gyro, dt_f))
         if c["walk2014_feedback"]:
-            off = np.clip([w["k_ankle_pitch"] * g_f[1], w["k_ankle_roll"] * g_f[0]],
+            off = np.clip([c["walk2014_k_ankle_pitch"] * g_f[1], w["k_ankle_roll"] * g_f[0]],
                           -w["max_ankle_offset_rad"], w["max_ankle_offset_rad"])
         else:
             off = np.zeros(2)
