@@ -7,6 +7,8 @@ commands for one configuration, and the breakdown of the FSR support switch's la
     python3 benchmarks/walk2014_margin.py --stabilizer '{"axis_gain_scale": [0.0, 0.0]}'
     python3 benchmarks/walk2014_margin.py --gear-efficiency 0.885   # DIAGNOSTIC: servo torque ceiling
     python3 benchmarks/walk2014_margin.py --lag 0.3277,0 --duration 10   # when the switch comes, and why
+    python3 benchmarks/walk2014_margin.py --pitch 0.3277,0 --gait-config '{"k_ankle_pitch": 0.02}'
+    python3 benchmarks/walk2014_margin.py --push 9.75,10,10.15,10.3,10.5   # the scenario runner's push, moved
 
 A command is ``vx,vy`` [m/s]. Every run is deterministic; one line per command: fallen at t, or
 walked 20 s with its speed (metrics.walking_speed) and heading change (metrics.drift). A
@@ -22,6 +24,13 @@ not a setting of the project.
 CoP of the 8 cells (the same cell-weighted ZMPL) first lies on the swing side, beyond the
 dead-band, when the G(s)-filtered ZMPL does (what the gate sees), and the switch; medians over
 the run. It wraps FsrSwitchLogic.update to read both; the gait's decisions are unchanged.
+
+``--pitch VX,VY`` (issue 8 part K): torso pitch and yaw of one run per 4 s window (standard
+deviation, largest |pitch|, yaw range; the last window ends at the fall), to see whether the
+sagittal sway grows. ``--push T1,T2,...``: the scenario runner's push run (config/scenarios.yaml
+``push``, 0.8 N s lateral while walking forward) with the push at each time [s], and its rejection
+time (metrics.disturbance_rejection_time through scenarios.run_batch, DESIGN §7): the figure at
+10 s is one draw of a threshold crossing, these are its neighbours.
 """
 from __future__ import annotations
 
@@ -101,6 +110,41 @@ def lag_breakdown(vx, vy, args):
     return log.fallen, len(rows), dict(zip(keys, np.nanmedian(rows, axis=0))) if len(rows) else {}
 
 
+def pitch_windows(vx, vy, args, window_s=4.0):
+    """Per window of window_s from 2 s on: (t0, t1, pitch sd, max |pitch|, yaw range) [s, deg]."""
+    if args["gear_efficiency"] is not None:
+        _use_gear_efficiency(args["gear_efficiency"])
+    from nao_gait_nodes.evaluation.batch import run_scenario
+    log = run_scenario({"command": [vx, vy, 0.0], "duration_s": args["duration"], "command_at_s": 0.0},
+                       {"gait": "walk2014", "gait_config": args["gait_config"],
+                        "stabilizer": args["stabilizer"], "sim": args["sim"]})
+    t = np.asarray(log.t)
+    rpy = np.degrees(np.asarray(log.torso_rpy))
+    end = log.fallen if log.fallen is not None else t[-1]
+    rows, a = [], 2.0
+    while a < end - 0.5:
+        b = min(a + window_s, end)
+        m = (t >= a) & (t < b)
+        rows.append((a, b, float(np.std(rpy[m, 1])), float(np.abs(rpy[m, 1]).max()), float(np.ptp(rpy[m, 2]))))
+        a = b
+    return log.fallen, rows
+
+
+def push_run(job):
+    """The scenario runner's push run for walk2014 with the push at t_s: (t_s, rejection time, fall)."""
+    t_s, args = job
+    if args["gear_efficiency"] is not None:
+        _use_gear_efficiency(args["gear_efficiency"])
+    from nao_gait_nodes.evaluation import scenarios
+    cfg = scenarios.runner_config()
+    push = {k: v for k, v in cfg["scenarios"]["push"]["push"].items() if k != "at_fraction"}
+    spec = scenarios.make_spec("walk2014", "push", cfg, push=dict(push, t_s=t_s))
+    spec.config["gait_config"].update(args["gait_config"])
+    spec.config.update({k: args[k] for k in ("stabilizer", "sim") if args[k]})
+    r = scenarios.run_batch(spec, cfg)
+    return t_s, r.figures["rejection_time_s"], r.figures["fall_time_s"]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -112,6 +156,8 @@ def main(argv=None):
     ap.add_argument("--gear-efficiency", type=float, default=None, help="DIAGNOSTIC: eta of the DS6 servos (YAML: 0.656)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--lag", default=None, metavar="VX,VY", help="print the switch-lag breakdown of one run instead")
+    ap.add_argument("--pitch", default=None, metavar="VX,VY", help="print the torso pitch / yaw per 4 s window of one run instead")
+    ap.add_argument("--push", default=None, metavar="T1,T2,...", help="run the scenario runner's push run with the push at these times [s] instead")
     a = ap.parse_args(argv)
     args = {"duration": a.duration, "gait_config": a.gait_config, "stabilizer": a.stabilizer, "sim": a.sim,
             "gear_efficiency": a.gear_efficiency}
@@ -122,6 +168,24 @@ def main(argv=None):
         fallen, n, med = lag_breakdown(vx, vy, args)
         print(f"command ({vx}, {vy}): fallen {fallen}, {n} steps; median step phase [s] at which "
               + ", ".join(f"{k} {v:.3f}" for k, v in med.items()))
+        return 0
+    if a.pitch:
+        vx, vy = (float(x) for x in a.pitch.split(","))
+        fallen, rows = pitch_windows(vx, vy, args)
+        print(f"command ({vx}, {vy}): " + (f"fell at {fallen:.2f} s" if fallen is not None else "no fall"))
+        for t0, t1, sd, mx, yaw in rows:
+            print(f"  {t0:5.1f}-{t1:5.1f} s: pitch sd {sd:.1f} deg, max |pitch| {mx:.1f} deg, yaw range {yaw:.1f} deg")
+        return 0
+    if a.push:
+        try:
+            times = [float(x) for x in a.push.split(",")]
+        except ValueError:
+            ap.error(f"--push must be comma-separated times [s], got {a.push!r}")
+        with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
+            for t_s, rej, fall in ex.map(push_run, [(t, args) for t in times]):
+                what = f"fell at {fall:.2f} s" if fall is not None else (
+                    f"rejection {rej:.2f} s" if rej is not None else "not rejected before the end")
+                print(f"  push at {t_s:.2f} s: {what}", flush=True)
         return 0
     try:
         jobs = [(float(c.split(",")[0]), float(c.split(",")[1]), args) for c in a.commands.split()]

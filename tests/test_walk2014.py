@@ -293,21 +293,23 @@ def test_gyro_feedback_offsets_support_ankle():
     assert p.ankle_offset.shape == (len(p.t_s), 2)
 
 
-def test_gyro_feedback_damps_the_sagittal_sway():
-    """Issue 8 part K: the pitch feedback has rUNSWift's sign. gyro y > 0 is the torso pitching
-    forward (nose down, torso frame x forward, z up) and +AnklePitch is toe down, so a forward pitch
-    rate must give a toe-down offset (the CoP moves forward under the falling body) and a backward
-    one toe up. The old negative gain did the opposite and fell at 0.3277 m/s (17.50 s)."""
-    g = Walk2014Gait()
+def test_gyro_feedback_sign_and_backward_factor():
+    """Issue 8 part K: gyro y > 0 is the torso pitching forward (nose down, torso frame x forward,
+    z up) and +AnklePitch is toe down. With rUNSWift's / B-Human's positive gain a forward pitch
+    rate gives a toe-down offset (the CoP moves forward under the falling body: damping), a
+    backward one toe up; the default's negative gain does the opposite (kept, config/walk2014.yaml)."""
+    g = Walk2014Gait({"k_ankle_pitch": 0.02})
     forward = g.ankle_feedback(np.array([0.0, 0.5]))
     backward = g.ankle_feedback(np.array([0.0, -0.5]))
-    assert forward[0] > 0 > backward[0]
-    assert forward[0] == pytest.approx(CFG["k_ankle_pitch"] * 0.5)
-    # B-Human's separate backward factor; null = the same gain both ways (checked above)
+    assert forward[0] == pytest.approx(0.01) and backward[0] == pytest.approx(-0.01)
+    default = Walk2014Gait().ankle_feedback(np.array([0.0, 0.5]))
+    assert default[0] == pytest.approx(CFG["k_ankle_pitch"] * 0.5)
+    # B-Human's separate backward factor; null (the default) = the same gain both ways
     assert CFG["k_ankle_pitch_backward"] is None
-    g2 = Walk2014Gait({"k_ankle_pitch_backward": 0.05})
+    g2 = Walk2014Gait({"k_ankle_pitch": 0.02, "k_ankle_pitch_backward": 0.05})
     assert g2.ankle_feedback(np.array([0.0, -0.5]))[0] == pytest.approx(-0.025)
-    assert g2.ankle_feedback(np.array([0.0, 0.5]))[0] == pytest.approx(CFG["k_ankle_pitch"] * 0.5)
+    assert g2.ankle_feedback(np.array([0.0, 0.5]))[0] == pytest.approx(0.01)
+    assert g2.ankle_feedback(np.array([0.3, 0.0]))[1] == pytest.approx(CFG["k_ankle_roll"] * 0.3)
     # the clamp
     lim = CFG["max_ankle_offset_rad"]
     assert g.ankle_feedback(np.array([100.0, 100.0])) == pytest.approx([lim, lim])

@@ -96,9 +96,9 @@ gait:
   swing_detect_height_m: 0.008  # a swing is a run above the value before that rises above this somewhere
   weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
   walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains, but the pitch gain:)
-  walk2014_k_ankle_pitch: -0.02 # the pitch gain the dmp gait was measured with (Walk2014's until issue 8 part K, which found
-                                # that sign anti-damps the sagittal sway and made Walk2014's +0.02); kept for the dmp gait,
-                                # whose figures and bag (bags/walk_dmp) were recorded with it; +0.02 is not measured here
+  walk2014_k_ankle_pitch: -0.02 # the pitch gain the dmp gait was measured with (walk2014.yaml's k_ankle_pitch); its own key so
+                                # that a change of Walk2014's gain (issue 8 part K: its sign anti-damps the sagittal sway, +0.02
+                                # is measured for Walk2014) leaves the dmp gait, its figures and bags/walk_dmp unchanged
 # ---------------------------------------------------------------- PoWER (power.py)
 power:
   primitive: sideward           # the primitive whose weights are explored (thesis: sideward speed)

@@ -66,9 +66,10 @@ execute it:
   (:class:`FirstOrderFilter`, exact zero-order-hold discretisation by default,
   Tustin on request).
 * gyro feedback on the support ankle: pitch/roll offsets = k · filtered gyro
-  (:meth:`Walk2014Gait.ankle_feedback`; k_ankle_pitch > 0: toe down while the torso pitches
-  forward, as rUNSWift's and B-Human's code; the negative gain used before issue 8 part K pushed
-  the CoP back under a forward-falling body and grew the sagittal sway into the 17.5 s fall).
+  (:meth:`Walk2014Gait.ankle_feedback`). k_ankle_pitch > 0 is toe down while the torso pitches
+  forward, rUNSWift's and B-Human's sign; the default's −0.02 lifts the toes then, which anti-damps
+  the sagittal sway (issue 8 part K: the 0.3277 m/s fall at 17.5 s; +0.02 walks it, but its push
+  figure is worse, so the default is kept; config/walk2014.yaml).
   The Plan carries them in ``plan.ankle_offset`` (pitch, roll per sample, for the current
   step; the side is ``plan.support``); the stabilizer adds them to the support ankle joints.
 * ``plan.support`` is 0 (double support) while the swing sole is planned lower
@@ -435,7 +436,7 @@ class Walk2014Gait:
         and k_ankle_pitch_backward (null: the same) while it pitches back, as B-Human's release of
         Walk2014Generator (gyroForward/BackwardBalanceFactor; rUNSWift: one factor). With k > 0 a
         forward pitch rate gives toe down (+AnklePitch), which moves the CoP forward under the
-        falling body: the term damps the sagittal sway. roll = k_ankle_roll · ω_x."""
+        falling body: the term damps the sagittal sway (k < 0 anti-damps it). roll = k_ankle_roll · ω_x."""
         c = self.cfg
         wy = float(gyro_filtered[1])
         k_back = c["k_ankle_pitch"] if c["k_ankle_pitch_backward"] is None else c["k_ankle_pitch_backward"]

@@ -16,7 +16,7 @@ leg angles (IK∘FK is the identity on the flat-footed demonstrations; tested), 
 balanced. As in the thesis ("Model: Walk2014") Walk2014's feedback is added: its filtered-gyro
 offsets on the support ankle, through :class:`nao_gait_nodes.gaits.walk2014.FirstOrderFilter` with the
 gains of ``config/walk2014.yaml`` (the pitch gain: ``gait.walk2014_k_ankle_pitch`` in learning.yaml,
-the one this gait was measured with). Walk2014's FSR switching is not used: the primitives fix the
+the one this gait was measured with, so a change of Walk2014's leaves it alone). Walk2014's FSR switching is not used: the primitives fix the
 timing. The walk command is ignored: the primitives are the motion (``set_command`` only records it).
 """
 from __future__ import annotations
