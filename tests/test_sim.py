@@ -144,6 +144,35 @@ def test_push_impulse_changes_momentum_by_J():
     np.testing.assert_allclose(_momentum(sim) - p1, -F * 0.05, atol=0.02 * np.linalg.norm(F * 0.05))
 
 
+def test_push_at_a_point_adds_its_moment():
+    """apply_push(point_m=...): the force acts at a point of the body (here the torso frame's hip
+    pitch axis, 0.128 m below the torso CoM): the momentum still changes by J, the angular momentum
+    about the robot's CoM by (x_point - x_CoM) x J (the CoM push: (x_torso_CoM - x_CoM) x J)."""
+    def kick(point):
+        sim = NaoSim()
+        _floating(sim)
+        bid = sim.model.body("torso").id
+        d = sim.data
+        arm = (d.xipos[bid] if point is None else d.xpos[bid] + d.xmat[bid].reshape(3, 3) @ point) - sim.com()
+        def ang():
+            mujoco.mj_subtreeVel(sim.model, d)
+            return d.subtree_angmom[bid].copy()    # the torso is the robot's root: about its CoM
+        L0, p0 = ang(), _momentum(sim)
+        F = np.array([30.0, 0.0, 0.0])
+        n = sim.apply_push("torso", F, 0.01, point_m=point)
+        sim.step(n + 20)
+        J = F * n * sim.dt
+        np.testing.assert_allclose(_momentum(sim) - p0, J, atol=0.02 * np.linalg.norm(J))
+        return ang() - L0, np.cross(arm, J)
+    for point in (None, np.array([0.0, 0.0, -0.085])):
+        dL, want = kick(point)
+        np.testing.assert_allclose(dL, want, atol=0.03 * np.linalg.norm(want))
+    hip, com = kick(np.array([0.0, 0.0, -0.085]))[0], kick(None)[0]
+    assert hip[1] < 0.5 * com[1]                      # the hip push turns the robot far less forward
+    with pytest.raises(ValueError, match="push point"):
+        NaoSim().apply_push("torso", [1.0, 0.0, 0.0], 0.1, point_m=[0.0, 0.0])
+
+
 def test_coupled_hip_yaw_pitch_follows_left():
     sim = NaoSim()
     _floating(sim)

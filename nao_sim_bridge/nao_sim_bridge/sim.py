@@ -439,9 +439,11 @@ class NaoSim:
         """Current commanded targets (26, JOINT_NAMES order)."""
         return self._targets[self._effort_src].copy()
 
-    def apply_push(self, body: str, force_N, duration_s: float) -> int:
-        """Apply ``force_N`` (world frame, at the body's CoM) for round(duration_s / dt) steps
-        (>= 1), starting at the next step: impulse = force * steps * dt. Returns the step count."""
+    def apply_push(self, body: str, force_N, duration_s: float, point_m=None) -> int:
+        """Apply ``force_N`` (world frame) for round(duration_s / dt) steps (>= 1), starting at the
+        next step: impulse = force * steps * dt. Returns the step count. ``point_m``: where it acts,
+        (x, y, z) in the body's frame [m] (it moves with the body; the force's moment about the body's
+        CoM is added every step); None = at the body's CoM."""
         bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, str(body))
         if bid < 0 or bid == 0:
             names = [self.model.body(i).name for i in range(1, self.model.nbody)]
@@ -451,8 +453,12 @@ class NaoSim:
             raise ValueError(f"push force must be 3 finite numbers [N], got {force_N!r}")
         if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
             raise ValueError(f"push duration must be a positive number of seconds, got {duration_s!r}")
+        if point_m is not None:
+            point_m = np.asarray(point_m, dtype=float)
+            if point_m.shape != (3,) or not np.all(np.isfinite(point_m)):
+                raise ValueError(f"push point must be 3 finite numbers [m] in the body frame, got {point_m!r}")
         n = max(1, int(round(duration_s / self.dt)))
-        self._pushes.append([bid, f, n])
+        self._pushes.append([bid, f, n, point_m])
         return n
 
     def step(self, n: int = 1) -> None:
@@ -494,6 +500,9 @@ class NaoSim:
                 d.xfrc_applied[:] = 0.0
                 for p in self._pushes:
                     d.xfrc_applied[p[0], :3] += p[1]
+                    if p[3] is not None:         # the moment of a force off the CoM: (x_point - x_com) x F
+                        arm = d.xpos[p[0]] + d.xmat[p[0]].reshape(3, 3) @ p[3] - d.xipos[p[0]]
+                        d.xfrc_applied[p[0], 3:] += np.cross(arm, p[1])
                     p[2] -= 1
                 mujoco.mj_step(m, d)
                 self._pushes = [p for p in self._pushes if p[2] > 0]

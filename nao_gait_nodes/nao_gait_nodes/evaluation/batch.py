@@ -156,7 +156,8 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
             if p is not None:
                 pred = p
         if k == push_step:
-            sim.apply_push(push["body"], np.asarray(push["force_N"], float), float(push["duration_s"]))
+            sim.apply_push(push["body"], np.asarray(push["force_N"], float), float(push["duration_s"]),
+                           push.get("point_m"))
         cmd_out = stab.update(frame)
         sim.set_targets(cmd_out.positions)
         sim.step(1)
