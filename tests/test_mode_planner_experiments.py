@@ -110,3 +110,31 @@ def test_push_trace_rejects_bad_input(capsys):
     assert push_trace.main(["--set", "not_a_key=1"]) == 2
     assert push_trace.main(["--set", "jump_min_walk_cost=-1"]) == 2
     assert "jump_min_walk_cost must be null or a number >= 0" in capsys.readouterr().err
+
+
+def test_forward_push_at_the_paper_hip_point_survives_where_the_torso_com_push_falls():
+    """Issue 9 part D: the paper pushed ASIMO forward at the hip (Section VI-B); the torso CoM sits
+    0.128 m above the NAO's hip pitch axis, so the same push there also pitches the trunk against
+    the hip servos. Variant (b), 3.0 N s (measured: hip survives 3.5, torso CoM 2.0 N s): the hip push
+    survives, the torso-CoM push falls; both move the CoM by less than J/m (the stance foot's ground
+    reaction takes a share), the lower push less."""
+    from mode_planner_node import experiments as E
+    from mode_planner_node.config import load_config, model_mass_kg
+    scen, J = "forward_on_spot", 3.0
+    t_push = E.push_times(load_config())[scen]
+    out = {"none": E.run_one({"scenario": scen, "variant": "b", "command": E.SCENARIOS[scen]["command"],
+                              "duration_s": t_push + metrics.PUSH_DURATION_S + 0.05})}
+    for point in ("paper", "torso_com"):
+        out[point] = E.run_one({"scenario": scen, "variant": "b", "impulse_Ns": J, "axis": 0, "push_point": point,
+                                "command": E.SCENARIOS[scen]["command"], "push_t_s": t_push,
+                                "duration_s": t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
+    assert out["paper"]["fallen"] is None
+    assert out["torso_com"]["fallen"] is not None and out["torso_com"]["fallen"] > t_push
+    dv = {k: E.push_com_velocity_change(out[k], out["none"], 0, t_push) for k in ("paper", "torso_com")}
+    J_per_m = J / model_mass_kg()
+    assert 0.0 < dv["paper"] < dv["torso_com"] < J_per_m, dv
+    assert E.push_point_of("forward_on_spot", "paper") == "hip"
+    assert E.push_point_of("lateral_late", "paper") == "shoulder"
+    assert E.push_point_of("lateral_late", "torso_com") == "torso_com"
+    with pytest.raises(ValueError, match="push point"):
+        E.push_point_of("lateral_late", "knee")

@@ -2,9 +2,13 @@
 
     python3 -m mode_planner_node.experiments --out results/mode_planner [--executor local:2]
 
-1. forward push (+x, torso) while stepping on the spot, ending at the end of the 4th step (VI-B);
-2. lateral push (+y, torso, right to left) while walking forward, early and late in a right
+1. forward push (+x) while stepping on the spot, ending at the end of the 4th step (VI-B);
+2. lateral push (+y, right to left) while walking forward, early and late in a right
    single support (VI-C, Figs. 11-12);
+
+the force acts on the torso body at the paper's point by default (--push-point paper: the hip for
+the forward push, the right shoulder for the lateral ones; torso_com = the torso's CoM, every figure
+before issue 9 part D);
 
 each for the variants (a) footsteps only, (b) footsteps + timing, (c) + mode switching: the largest
 0.1 s impulse survived (no fall within 3 s, metrics.survived_impulse) in N s, N s/kg and
@@ -53,6 +57,33 @@ def push_times(cfg: dict) -> dict:
     return {"forward_on_spot": end4 - d, "lateral_early": ss0 + 0.01, "lateral_late": ss1 - d - 0.01}
 
 
+PUSH_POINTS = ("torso_com", "hip", "shoulder", "paper")
+
+
+def push_points() -> dict:
+    """Where the push acts on the torso body, (x, y, z) in the torso frame [m] (None = its CoM,
+    0.128 m above the hip pitch axis), from nao_v6_params.yaml links: ``hip`` on the hip pitch axis
+    (HipOffsetZ below the torso frame), where the paper pushed ASIMO forward ("the robot's hip was
+    pushed from the back", Section VI-B); ``shoulder`` the right shoulder joint (ShoulderOffsetY,
+    ShoulderOffsetZ), where it pushed ASIMO sideways ("the robot's right shoulder was pushed from
+    right to left", Fig. 11); ``torso_com`` the torso body's CoM (every figure before issue 9 part D)."""
+    from nao_sim_bridge.model import PARAMS_YAML
+    with open(PARAMS_YAML) as f:
+        L = yaml.safe_load(f)["links"]
+    return {"torso_com": None, "hip": [0.0, 0.0, -float(L["HipOffsetZ"])],
+            "shoulder": [0.0, -float(L["ShoulderOffsetY"]), float(L["ShoulderOffsetZ"])]}
+
+
+def push_point_of(scenario: str, point: str) -> str:
+    """``paper`` = the paper's point for the scenario: the hip for the forward push, the right
+    shoulder for the lateral ones (Section VI); any other name is used as given."""
+    if point not in PUSH_POINTS:
+        raise ValueError(f"push point must be one of {PUSH_POINTS}, got {point!r}")
+    if point == "paper":
+        return "hip" if SCENARIOS[scenario]["axis"] == 0 else "shoulder"
+    return point
+
+
 SCENARIOS = {
     "forward_on_spot": {"command": [0.0, 0.0, 0.0], "axis": 0},
     "lateral_early": {"command": [0.05, 0.0, 0.0], "axis": 1},
@@ -70,7 +101,8 @@ def run_one(task: dict) -> dict:
     if task.get("impulse_Ns"):
         f = [0.0, 0.0, 0.0]
         f[task["axis"]] = task["impulse_Ns"] / metrics.PUSH_DURATION_S
-        sc["push"] = {"t_s": task["push_t_s"], "body": "torso", "force_N": f, "duration_s": metrics.PUSH_DURATION_S}
+        sc["push"] = {"t_s": task["push_t_s"], "body": "torso", "force_N": f, "duration_s": metrics.PUSH_DURATION_S,
+                      "point_m": push_points()[push_point_of(task["scenario"], task.get("push_point", "torso_com"))]}
     log = run_scenario(sc, {"gait": "mode_planner", "gait_config": gc, "log_every_n": 10,
                             "stabilizer": dict(task.get("stabilizer_overrides") or {})})
     return {"task": task, "fallen": log.fallen, "t": log.t, "torso_rpy": log.torso_rpy, "com": log.com,
@@ -87,20 +119,26 @@ class _Log:            # what metrics.survived_impulse reads
 
 def sweep_task(args) -> dict:
     """survived_impulse for one (scenario, variant): impulses in increasing order, stop at a fall."""
-    scen, var, impulses, t_push, mass, overrides, stab_overrides = args
+    scen, var, impulses, t_push, mass, overrides, stab_overrides, *rest = args
+    point = rest[0] if rest else "torso_com"
     runs = {}
 
     def run_push(J):
         r = run_one({"scenario": scen, "variant": var, "impulse_Ns": J, "axis": SCENARIOS[scen]["axis"],
                      "command": SCENARIOS[scen]["command"], "push_t_s": t_push, "overrides": overrides,
-                     "stabilizer_overrides": stab_overrides,
+                     "stabilizer_overrides": stab_overrides, "push_point": point,
                      "duration_s": t_push + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
         runs[J] = r
         return _Log(r)
     res = metrics.survived_impulse(run_push, impulses, mass)
     best = res["impulse_Ns"]
     keep = runs.get(best) or (runs[min(runs)] if runs else None)
-    return {"scenario": scen, "variant": var, **res, "example": keep,
+    dv = None
+    if best > 0:             # the CoM velocity the survived push added (against the same run unpushed)
+        ref = run_one({"scenario": scen, "variant": var, "command": SCENARIOS[scen]["command"], "overrides": overrides,
+                       "stabilizer_overrides": stab_overrides, "duration_s": t_push + metrics.PUSH_DURATION_S + 0.05})
+        dv = push_com_velocity_change(runs[best], ref, SCENARIOS[scen]["axis"], t_push)
+    return {"scenario": scen, "variant": var, **res, "example": keep, "dv_com_push_mps": dv,
             "first_fall": next((runs[J] for J, ok in res["tried"] if not ok), None)}
 
 
@@ -152,6 +190,10 @@ def main(argv=None) -> int:
     ap.add_argument("--stabilizer-set", action="append", default=[], metavar="KEY=YAML",
                     help="stabilizer config override for every run (nao_gait_nodes config/stabilizer.yaml, "
                          "on top of its per_gait mode_planner settings), e.g. --stabilizer-set swing_tilt_compensation=false")
+    ap.add_argument("--push-point", default="paper", choices=PUSH_POINTS,
+                    help="where the push acts on the torso: its CoM (0.128 m above the hip pitch axis), the hip pitch "
+                         "axis, the right shoulder, or paper = the paper's point per experiment (forward: the hip, "
+                         "lateral: the right shoulder) (default %(default)s)")
     ap.add_argument("--no-flight", action="store_true", help="skip the forced run/hop flight runs")
     a = ap.parse_args(argv)
     try:
@@ -187,7 +229,7 @@ def main(argv=None) -> int:
     variants = [v for v in a.variants.split(",") if v]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = [(s, v, impulses, times[s], mass, overrides, stab_overrides) for s in scens for v in variants]
+    tasks = [(s, v, impulses, times[s], mass, overrides, stab_overrides, a.push_point) for s in scens for v in variants]
     flight_tasks = [] if a.no_flight else [{"fixed_mode": m, "command": [0.0, 0.0, 0.0], "duration_s": 3.0,
                                             "overrides": overrides, "stabilizer_overrides": stab_overrides}
                                            for m in ("run", "hop")]
@@ -197,7 +239,7 @@ def main(argv=None) -> int:
         print(f"{len(tasks)} impulse sweeps + {len(flight_tasks)} flight runs on {ex}", flush=True)
         sweeps = ex.map(sweep_task, tasks, progress=progress)
         flights = ex.map(run_one, flight_tasks, progress=progress)
-    report = write_results(out, sweeps, flights, mass, z0, times, impulses, overrides, stab_overrides)
+    report = write_results(out, sweeps, flights, mass, z0, times, impulses, overrides, stab_overrides, a.push_point)
     print(report)
     return 0
 
@@ -209,6 +251,21 @@ def mode_switches(history) -> dict:
     ch = [(a, b) for a, b in zip(sel, sel[1:]) if a != b]
     return {"mode_changes": len(ch), "run_hop_switches": sum(1 for a, b in ch if {a, b} == {"run", "hop"}),
             "cycles_per_mode": {m: sel.count(m) for m in sorted(set(sel))}}
+
+
+def push_com_velocity_change(run, unpushed, axis: int, t_push: float, window_s: float = 0.02) -> float:
+    """The true CoM velocity the push added along ``axis`` [m/s]: the mean velocity over ``window_s``
+    after the 0.1 s push ends, minus that of the same run without the push (``unpushed``: identical
+    up to the push, so the gait's own sway cancels), from the logged simulator CoM. J/m if the
+    whole impulse reached the CoM; less where the stance foot's ground reaction takes a share."""
+    t_end = t_push + metrics.PUSH_DURATION_S
+
+    def mean_v(r):
+        t, c = np.asarray(r["t"], float), np.asarray(r["com"], float)[:, axis]
+        if t[-1] < t_end + window_s:
+            raise ValueError(f"run ends at {t[-1]:.3f} s, before {t_end + window_s:.3f} s (push end + window)")
+        return (float(np.interp(t_end + window_s, t, c)) - float(np.interp(t_end, t, c))) / window_s
+    return mean_v(run) - mean_v(unpushed)
 
 
 def walk_cost_peaks(sweep) -> dict:
@@ -238,30 +295,35 @@ def _flight_summary(r, mass):
             "servo_saturation": sat[:6], "leg_pitch_saturation": legs}
 
 
-def write_results(out: Path, sweeps, flights, mass, z0, times, impulses, overrides=None, stab_overrides=None) -> str:
+def write_results(out: Path, sweeps, flights, mass, z0, times, impulses, overrides=None, stab_overrides=None,
+                  push_point: str = "torso_com") -> str:
     from . import experiment_plots
     rows = []
     table = ["| experiment | variant | survived impulse [N s] | [N s/kg] | Δv/√(g z0) | tried (impulse: survived) | "
              "modes selected at the survived impulse (cycles) | mode changes (run<->hop) | "
-             "max e_walk survived / first fall (fell at [s]) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "max e_walk survived / first fall (fell at [s]) | measured Δv_CoM over the push [m/s] (÷ J/m) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for s in sweeps:
         fig = metrics.impulse_figures(s["impulse_Ns"], mass, z0)
         tried = ", ".join(f"{J:g}:{'y' if ok else 'n'}" for J, ok in s["tried"])
-        table.append(f"| {s['scenario']} (push at {times[s['scenario']]:.2f} s) | {VARIANT_NAMES[s['variant']]} | "
+        table.append(f"| {s['scenario']} (push at {times[s['scenario']]:.2f} s, {push_point_of(s['scenario'], push_point)}) | {VARIANT_NAMES[s['variant']]} | "
                      f"{fig['impulse_Ns']:.2f} | {fig['impulse_Ns_per_kg']:.3f} | {fig['dv_per_sqrt_gz0']:.3f} | {tried} | "
-                     + "{mc} | {n} ({rh}) | {ew} |")
+                     + "{mc} | {n} ({rh}) | {ew} | {dv} |")
         hist = (s["example"] or {}).get("history") or []
         modes = sorted({h["selected"] for h in hist})
         rows.append({"scenario": s["scenario"], "variant": s["variant"], **fig, "tried": s["tried"],
-                     "push_t_s": times[s["scenario"]], "modes_selected": modes, **mode_switches(hist),
+                     "push_t_s": times[s["scenario"]], "push_point": push_point_of(s["scenario"], push_point),
+                     "modes_selected": modes, **mode_switches(hist),
                      **walk_cost_peaks(s)})
         sw = rows[-1]
+        sw["dv_com_push_mps"] = s.get("dv_com_push_mps")
         fmt = lambda v: "-" if v is None else f"{v:.3g}"
         ew = (f"{fmt(sw['e_walk_max_survived'])} / {fmt(sw['e_walk_max_first_fall'])}"
               + (f" ({sw['first_fall_t_s']:.2f})" if sw["first_fall_t_s"] is not None else ""))
         table[-1] = table[-1].format(mc=", ".join(f"{m} {n}" for m, n in sw["cycles_per_mode"].items()) or "-",
-                                     n=sw["mode_changes"], rh=sw["run_hop_switches"], ew=ew)
+                                     n=sw["mode_changes"], rh=sw["run_hop_switches"], ew=ew,
+                                     dv="-" if sw["dv_com_push_mps"] is None else
+                                     f"{sw['dv_com_push_mps']:.3f} ({sw['dv_com_push_mps'] / (s['impulse_Ns'] / mass):.2f})")
     fl = [_flight_summary(r, mass) for r in flights]
     ftab = ["| forced mode (3 s on the spot) | fell at [s] | flights ≥ 20 ms | longest [s] | min Σ foot force [N] | "
             "most saturated joints (share at torque line / at speed; peak τ/τ_s, ω/ω_0) |", "|---|---|---|---|---|---|"]
@@ -271,13 +333,17 @@ def write_results(out: Path, sweeps, flights, mass, z0, times, impulses, overrid
         ftab.append(f"| {f['mode']} | {f['fallen'] if f['fallen'] is not None else 'no fall'} | {f['n_flights']} | "
                     f"{f['longest_flight_s']:.3f} | {f['min_foot_force_sum_N']:.2f} | {top} |")
     (out / "results.json").write_text(json.dumps({"mass_kg": mass, "z0_m": z0, "sweeps": rows, "flight": fl,
-                                                  "impulses_tried_Ns": impulses, "config_overrides": overrides or {},
+                                                  "impulses_tried_Ns": impulses, "push_point": push_point,
+                                                  "push_points_torso_frame_m": push_points(),
+                                                  "config_overrides": overrides or {},
                                                   "stabilizer_overrides": stab_overrides or {}}, indent=1, default=float))
     experiment_plots.timeline(out / "timeline.png", sweeps, mass)
     experiment_plots.capability_map(out / "capability_map.png", rows)
     text = "\n".join(["# Mode planner push experiments (seed 001 Section VI), batch mode", "",
                       f"NAO model mass {mass:.3f} kg, z0 {z0} m; ASIMO: 28 N s = 0.58 N s/kg forward, "
                       "10-14 N s lateral.", "",
+                      f"Push point (--push-point {push_point}; in the torso frame [m], None = the torso CoM): "
+                      + ", ".join(f"{k} {v}" for k, v in push_points().items()), "",
                       f"Planner config overrides: {overrides}" if overrides else "Planner config: defaults", "",
                       f"Stabilizer config overrides: {stab_overrides}" if stab_overrides else "Stabilizer config: defaults", ""] + table + ["", "Flight (DESIGN §7):", ""] + ftab + [""])
     (out / "results.md").write_text(text)

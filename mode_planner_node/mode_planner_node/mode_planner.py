@@ -206,7 +206,12 @@ class ModePlanner:
                              "period": period, **{f"e_{k}": e[k] for k in e}, "allowed": list(allowed),
                              "T0": win.steps[0].T, "f1": win.steps[1].pose.copy(), "side": cur.side,
                              "dcm_error": self.last_dcm_error.copy(), "theta0": float(inp.theta0[0]),
-                             "theta_peak": float(np.max(np.abs(win.theta[:, 0]))) if len(win.theta) else 0.0})
+                             "theta_peak": float(np.max(np.abs(win.theta[:, 0]))) if len(win.theta) else 0.0,
+                             # each mode's own plan of the running step and the next landing (what a
+                             # switch would have committed): where run / hop step longer or earlier
+                             "per_mode": {k: {"mode0": r.steps[0].mode, "T0": r.steps[0].T,
+                                              "f1": r.steps[1].pose.copy(), "mode1": r.steps[1].mode}
+                                          for k, r in results.items()}})
         if best != prev:
             self.events.append(f"t={t:.3f}: planner mode {prev} -> {best}")
         self.selected = best

@@ -6,8 +6,9 @@ Per row from 0.1 s before the push to the fall (or 1.3 s after the push): the se
 running step's mode, step period and support side, the committed step duration T0 and next landing
 f1, the measured soles (x, z), the measured torso pitch against the plan's flywheel angle now and its
 peak over the plan (eqs. 16-18), the true CoM x, the feet's vertical contact forces and the measured
-DCM error; then the servo saturation per joint after the push (metrics.servo_saturation) and the mode
-changes. One batch run (experiments.run_one), the same as a sweep's.
+DCM error; then the servo saturation per joint after the push (metrics.servo_saturation), each mode's
+own plan per cycle (cost, running step's duration, next landing: where run or hop would step longer
+or earlier than walking) and the mode changes. One batch run (experiments.run_one), the same as a sweep's.
 """
 from __future__ import annotations
 
@@ -24,17 +25,17 @@ from .config import load_config
 
 
 def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabilizer_overrides=None,
-          after_s: float = 1.3):
+          after_s: float = 1.3, push_point: str = "torso_com"):
     """(run dict of experiments.run_one, list of text lines)."""
     cfg = load_config(overrides or {})
     tp = E.push_times(cfg)[scenario]
     r = E.run_one({"scenario": scenario, "variant": variant, "impulse_Ns": impulse_Ns, "axis": E.SCENARIOS[scenario]["axis"],
                    "command": E.SCENARIOS[scenario]["command"], "push_t_s": tp, "overrides": overrides or {},
-                   "stabilizer_overrides": stabilizer_overrides or {},
+                   "stabilizer_overrides": stabilizer_overrides or {}, "push_point": push_point,
                    "duration_s": tp + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
     t, H = r["t"], r["history"]
     ht = np.array([h["t_s"] for h in H])
-    lines = [f"push at {tp:.3f} s, {impulse_Ns} N s, variant {variant}: fell at {r['fallen']}",
+    lines = [f"push at {tp:.3f} s, {impulse_Ns} N s at the {push_point}, variant {variant}: fell at {r['fallen']}",
              "t [s]  sel  step per side  T0    f1x    f1y    Lx     Rx     Lz    Rz    pitch  fw_now fw_peak [deg]  com_x  F_L   F_R [N]  dcm_err x  y"]
     end = min(r["fallen"] or math.inf, tp + after_s)
     for i in range(0, len(t), 2):              # log rows are 5 ms apart
@@ -55,10 +56,31 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
     lines.append("servo saturation after the push (share at torque line / at speed; peak tau/tau_s, w/w_0): "
                  + "; ".join(f"{x['joint']} {x['torque_sat']:.2f}/{x['speed_sat']:.2f} ({x['peak_torque_ratio']:.2f}, "
                              f"{x['peak_speed_ratio']:.2f})" for x in sat[:8]))
+    lines += per_mode_lines(H, tp, end)
     sel = [h["selected"] for h in H]
     lines.append("mode changes: " + (", ".join(f"{H[k + 1]['t_s']:.2f} {a}->{b}" for k, (a, b) in enumerate(zip(sel, sel[1:]))
                                                if a != b) or "none"))
     return r, lines
+
+
+def per_mode_lines(H, t_from: float, t_to: float):
+    """Per planner cycle from ``t_from`` to ``t_to``: each mode's cost e (eq. 23), and its own plan of
+    the running step (its mode, duration T0) and of the next landing f1 (x, y) and that step's mode:
+    where run or hop would step longer or earlier than walking (history ``per_mode``)."""
+    rows = [h for h in H if t_from - 1e-9 <= h["t_s"] <= t_to + 1e-9 and "per_mode" in h]
+    if not rows:
+        return []
+    modes = list(rows[0]["per_mode"])
+    out = ["per-mode plans (each mode's e; running step mode/T0; next landing f1x f1y and its mode):",
+           "t [s]  sel   " + "   ".join(f"{m}: e  step T0  f1x  f1y" for m in modes)]
+    for h in rows:
+        cells = []
+        for m in modes:
+            p = h["per_mode"][m]
+            cells.append(f"{m}: {h.get('e_' + m, float('nan')):.3g} {p['mode0']}/{p['mode1']} {p['T0']:.3f} "
+                         f"{p['f1'][0]:+.3f} {p['f1'][1]:+.3f}")
+        out.append(f"{h['t_s']:.2f} {h['selected']:>4}  " + " | ".join(cells))
+    return out
 
 
 def main(argv=None) -> int:
@@ -69,6 +91,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=YAML", help="planner config override (repeatable)")
     ap.add_argument("--stabilizer-set", action="append", default=[], metavar="KEY=YAML",
                     help="stabilizer config override (repeatable)")
+    ap.add_argument("--push-point", default="torso_com", choices=E.PUSH_POINTS,
+                    help="where the push acts on the torso (experiments --push-point; default %(default)s)")
     a = ap.parse_args(argv)
     if not a.impulse > 0:
         print(f"--impulse must be > 0, got {a.impulse}", file=sys.stderr)
@@ -79,7 +103,7 @@ def main(argv=None) -> int:
         print(e, file=sys.stderr)
         return 2
     try:
-        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st)
+        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st, push_point=a.push_point)
     except ValueError as e:
         print(f"push_trace: {e}", file=sys.stderr)
         return 2
