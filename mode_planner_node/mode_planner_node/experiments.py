@@ -107,8 +107,9 @@ def run_one(task: dict) -> dict:
                             "stabilizer": dict(task.get("stabilizer_overrides") or {})})
     return {"task": task, "fallen": log.fallen, "t": log.t, "torso_rpy": log.torso_rpy, "com": log.com,
             "foot_force": log.foot_force, "effort": log.effort, "history": log.gait_history,
-            "joint_vel": log.joint_vel, "servo_tau_s": log.servo_tau_s, "servo_w0": log.servo_w0,
-            "l_sole": log.l_sole, "r_sole": log.r_sole, "support": log.support, "wall_s": log.wall_s,
+            "joint_vel": log.joint_vel, "q_cmd": log.q_cmd, "q_err": log.q_err, "servo_tau_s": log.servo_tau_s, "servo_w0": log.servo_w0,
+            "l_sole": log.l_sole, "r_sole": log.r_sole, "l_sole_ref": log.l_sole_ref, "r_sole_ref": log.r_sole_ref,
+            "support": log.support, "wall_s": log.wall_s,
             "scenario": log.scenario}
 
 
@@ -257,7 +258,9 @@ def push_com_velocity_change(run, unpushed, axis: int, t_push: float, window_s: 
     """The true CoM velocity the push added along ``axis`` [m/s]: the mean velocity over ``window_s``
     after the 0.1 s push ends, minus that of the same run without the push (``unpushed``: identical
     up to the push, so the gait's own sway cancels), from the logged simulator CoM. J/m if the
-    whole impulse reached the CoM; less where the stance foot's ground reaction takes a share."""
+    whole impulse reached the CoM; less where the stance foot's ground reaction takes a share (a
+    push low on the body), more where it pushes along (high above the CoM). It includes what the
+    robot's own reaction during the 0.1 s did (a step shortened inside the push changes it)."""
     t_end = t_push + metrics.PUSH_DURATION_S
 
     def mean_v(r):

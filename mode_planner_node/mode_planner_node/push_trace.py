@@ -1,10 +1,10 @@
 """Trace one push run of the Section VI experiments, 10 ms per row (what the README's traces quote).
 
-    python3 -m mode_planner_node.push_trace --scenario forward_on_spot --variant b --impulse 2.5
+    python3 -m mode_planner_node.push_trace --scenario forward_on_spot --variant b --impulse 4 --joints RHipPitch
 
 Per row from 0.1 s before the push to the fall (or 1.3 s after the push): the selected mode and the
 running step's mode, step period and support side, the committed step duration T0 and next landing
-f1, the measured soles (x, z), the measured torso pitch against the plan's flywheel angle now and its
+f1, the measured soles (x, z) and the soles' reference x (the stabilizer's input), the measured torso pitch against the plan's flywheel angle now and its
 peak over the plan (eqs. 16-18), the true CoM x, the feet's vertical contact forces and the measured
 DCM error; then the servo saturation per joint after the push (metrics.servo_saturation), each mode's
 own plan per cycle (cost, running step's duration, next landing: where run or hop would step longer
@@ -25,8 +25,14 @@ from .config import load_config
 
 
 def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabilizer_overrides=None,
-          after_s: float = 1.3, push_point: str = "torso_com"):
-    """(run dict of experiments.run_one, list of text lines)."""
+          after_s: float = 1.3, push_point: str = "torso_com", joints=()):
+    """(run dict of experiments.run_one, list of text lines). ``joints``: names (contract.JOINT_NAMES)
+    whose servo command, tracking error, torque, speed and available torque (the DC motor's line
+    tau_s (1 - |w| / w_0)) are traced every 10 ms too."""
+    from nao_sim_bridge import contract
+    bad = [j for j in joints if j not in contract.JOINT_NAMES]
+    if bad:
+        raise ValueError(f"unknown joint(s) {bad}; known: {list(contract.JOINT_NAMES)}")
     cfg = load_config(overrides or {})
     tp = E.push_times(cfg)[scenario]
     r = E.run_one({"scenario": scenario, "variant": variant, "impulse_Ns": impulse_Ns, "axis": E.SCENARIOS[scenario]["axis"],
@@ -36,7 +42,8 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
     t, H = r["t"], r["history"]
     ht = np.array([h["t_s"] for h in H])
     lines = [f"push at {tp:.3f} s, {impulse_Ns} N s at the {push_point}, variant {variant}: fell at {r['fallen']}",
-             "t [s]  sel  step per side  T0    f1x    f1y    Lx     Rx     Lz    Rz    pitch  fw_now fw_peak [deg]  com_x  F_L   F_R [N]  dcm_err x  y"]
+             "t [s]  sel  step per side  T0    f1x    f1y    Lx     Rx     Lz    Rz    Lx_ref Rx_ref  pitch  fw_now fw_peak [deg]  "
+             "com_x  F_L   F_R [N]  dcm_err x  y"]
     end = min(r["fallen"] or math.inf, tp + after_s)
     for i in range(0, len(t), 2):              # log rows are 5 ms apart
         if t[i] < tp - 0.1:
@@ -44,13 +51,25 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
         if t[i] > end + 0.02:
             break
         h = H[int(np.clip(np.searchsorted(ht, t[i]) - 1, 0, len(H) - 1))]
-        ls, rs = r["l_sole"][i], r["r_sole"][i]
+        ls, rs, lr, rr = r["l_sole"][i], r["r_sole"][i], r["l_sole_ref"][i], r["r_sole_ref"][i]
         lines.append(f"{t[i]:.2f} {h['selected']:>4} {h['step_mode']:>4} {h['period']} {h['side']:+d} {h['T0']:.3f} "
-                     f"{h['f1'][0]:+.3f} {h['f1'][1]:+.3f} {ls[0]:+.3f} {rs[0]:+.3f} {ls[2]:.3f} {rs[2]:.3f} "
+                     f"{h['f1'][0]:+.3f} {h['f1'][1]:+.3f} {ls[0]:+.3f} {rs[0]:+.3f} {ls[2]:.3f} {rs[2]:.3f} {lr[0]:+.3f} {rr[0]:+.3f} "
                      f"{math.degrees(r['torso_rpy'][i, 1]):+5.1f} {math.degrees(h['theta0']):+5.1f} {math.degrees(h['theta_peak']):5.1f} "
                      f"{r['com'][i, 0]:+.3f} {r['foot_force'][i, 0]:5.1f} {r['foot_force'][i, 1]:5.1f} "
                      f"{h['dcm_error'][0]:+.3f} {h['dcm_error'][1]:+.3f}")
-    from nao_sim_bridge import contract
+    if joints:
+        idx = [contract.JOINT_NAMES.index(j) for j in joints]
+        lines.append("joints: t [s] then per joint: command [rad], error (measured - command) [rad], torque [N m], "
+                     "speed [rad/s], torque the motor line leaves at that speed [N m]")
+        lines.append("t [s] " + " | ".join(f"{j}: cmd err tau w tau_avail" for j in joints))
+        for i in range(0, len(t), 2):
+            if tp - 0.02 <= t[i] <= end + 0.02:
+                cells = []
+                for j in idx:
+                    w = float(r["joint_vel"][i][j])
+                    avail = float(r["servo_tau_s"][j]) * max(0.0, 1.0 - abs(w) / float(r["servo_w0"][j]))
+                    cells.append(f"{r['q_cmd'][i][j]:+.2f} {r['q_err'][i][j]:+.3f} {r['effort'][i][j]:+5.2f} {w:+5.1f} {avail:4.2f}")
+                lines.append(f"{t[i]:.2f} " + " | ".join(cells))
     m = (t >= tp) & (t <= end)
     sat = metrics.servo_saturation(r["effort"][m], r["joint_vel"][m], r["servo_tau_s"], r["servo_w0"], contract.JOINT_NAMES)
     lines.append("servo saturation after the push (share at torque line / at speed; peak tau/tau_s, w/w_0): "
@@ -91,8 +110,10 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=YAML", help="planner config override (repeatable)")
     ap.add_argument("--stabilizer-set", action="append", default=[], metavar="KEY=YAML",
                     help="stabilizer config override (repeatable)")
-    ap.add_argument("--push-point", default="torso_com", choices=E.PUSH_POINTS,
+    ap.add_argument("--push-point", default="paper", choices=E.PUSH_POINTS,
                     help="where the push acts on the torso (experiments --push-point; default %(default)s)")
+    ap.add_argument("--joints", default="", help="comma-separated joint names to trace (servo command, error, "
+                    "torque, speed, what the motor line leaves), e.g. RHipPitch,RKneePitch")
     a = ap.parse_args(argv)
     if not a.impulse > 0:
         print(f"--impulse must be > 0, got {a.impulse}", file=sys.stderr)
@@ -103,7 +124,8 @@ def main(argv=None) -> int:
         print(e, file=sys.stderr)
         return 2
     try:
-        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st, push_point=a.push_point)
+        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st, push_point=a.push_point,
+                         joints=[j for j in a.joints.split(",") if j])
     except ValueError as e:
         print(f"push_trace: {e}", file=sys.stderr)
         return 2
