@@ -9,7 +9,7 @@ use_virtual_torque false: only δc), ``handoff_db0.5_1`` / ``handoff_db0`` (hand
 [0.5, 1.0] / [0, 0] N m).
 Per setting: 8 s batch from t = 0 at 0.2 m/s forward and on the spot (vx 0), the figures of
 metrics.summary and |τ_virt| (the stabilizer's, every logged sample after 1 s) median / p99 / max.
-The push figures come from ``python3 -m mode_planner_node.experiments`` with the same overrides
+The push figures come from ``python3 -m mode_planner_node.experiments --push-point torso_com`` with the same overrides
 (README "The parallel walk/run/hop planner", "Virtual torque counted twice?").
 Usage: python3 benchmarks/bench_mode_planner_virtual.py [--settings default handoff ...] [--duration 8]"""
 from __future__ import annotations
