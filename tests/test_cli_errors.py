@@ -3,6 +3,7 @@
 case is refused before a run starts (run.sh before it sets up the venv or starts a node)."""
 import os
 import subprocess
+import ast
 import sys
 from pathlib import Path
 
@@ -44,11 +45,36 @@ def test_run_sh_refuses_bad_options_before_starting_anything(args, message):
     (["--gait", "foo"], "unknown gait 'foo'; choose one of dmp, lipm3d"),
     (["--duration", "-1"], "--duration must be > 0, got -1.0"),
     (["--vx", "nan"], "--vx/--vy/--wz must be finite"),
+    (["--set", "no_such_key=1"], "unknown zmp_preview config key 'no_such_key'; known: ['N', 'Q_e'"),
+    (["--set", "footsteps.step_duration_s"], "--set expects KEY=YAML"),
+    (["--set", "Q_e=[1"], "--set Q_e: the value '[1' is not YAML"),
+    (["--stabilizer-set", "no_such_gain=2"], "unknown stabilizer config key 'no_such_gain'"),
+    (["--sim-set", "contact.no_such=1"], "unknown config key 'contact.no_such'"),
+    (["--push-force", "0,10,0"], "--push-force needs --push-at"),
+    (["--push-at", "1", "--push-force", "0,10"], "--push-force must be fx,fy,fz (three finite numbers)"),
+    (["--push-at", "-1"], "--push-at must be a finite time >= 0"),
 ])
 def test_batch_cli_bad_input_is_a_usage_error(args, message):
     r = _run([sys.executable, "-m", "nao_gait_nodes.evaluation.batch", *args])
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_batch_cli_overrides_and_push_reach_the_run():
+    """--set / --sim-set / --push-at are applied, not just parsed: a 6 N s push (60 N for 0.1 s, far
+    beyond any gait's capability map) fells the robot that walks without it, and the overridden run
+    differs from the default one."""
+    def run(*extra):
+        r = _run([sys.executable, "-m", "nao_gait_nodes.evaluation.batch", "--vx", "0.1", "--duration", "1.5",
+                  *extra])
+        assert r.returncode == 0, r.stderr
+        return ast.literal_eval(r.stdout.strip().splitlines()[-1])
+    plain = run()
+    assert plain["fallen"] is None
+    pushed = run("--push-at", "0.5", "--push-force", "0,60,0")
+    assert pushed["fallen"] is not None and pushed["fallen"] > 0.5
+    slower = run("--set", "footsteps.step_duration_s=0.4", "--sim-set", "contact.mu_s=1.5")
+    assert slower["fallen"] is None and slower["along_m"] != plain["along_m"]
 
 
 def test_batch_help_prints_the_configured_defaults():

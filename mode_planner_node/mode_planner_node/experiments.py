@@ -24,7 +24,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from nao_gait_nodes.evaluation import metrics
 from nao_gait_nodes.evaluation.executor import make_executor
@@ -126,15 +125,9 @@ def _cli_check(variants: str, executor: str) -> None:
 
 def parse_sets(planner_sets, stabilizer_sets):
     """``--set`` / ``--stabilizer-set`` KEY=YAML pairs -> (planner overrides, stabilizer overrides);
-    a pair without ``=`` is a ValueError naming its option."""
-    out = ({}, {})
-    for opt, kvs, dst in (("--set", planner_sets, out[0]), ("--stabilizer-set", stabilizer_sets, out[1])):
-        for kv in kvs:
-            if "=" not in kv:
-                raise ValueError(f"{opt} expects KEY=YAML, got {kv!r}")
-            k, v = kv.split("=", 1)
-            dst[k.strip()] = yaml.safe_load(v)
-    return out
+    a pair without ``=`` is a ValueError naming its option (nao_gait_nodes.evaluation.overrides)."""
+    from nao_gait_nodes.evaluation.overrides import parse_sets as _parse
+    return _parse(planner_sets, "--set"), _parse(stabilizer_sets, "--stabilizer-set")
 
 
 def main(argv=None) -> int:

@@ -219,6 +219,20 @@ def main(argv=None) -> int:
     ap.add_argument("--wz", type=float, default=0.0, help="turn command [rad/s] (default %(default)s)")
     ap.add_argument("--duration", type=float, default=float(cfg0["scenario"]["duration_s"]),
                     help="sim seconds, > 0 (default %(default)s, config/batch.yaml: scenario.duration_s)")
+    ap.add_argument("--push-at", type=float, default=None, metavar="S",
+                    help="a scripted push at sim time S [s] (default: none), as ros_ws/run.sh --push-at")
+    ap.add_argument("--push-force", default=None, metavar="FX,FY,FZ",
+                    help=f"push force [N] for {metrics.PUSH_DURATION_S:g} s on the torso (default 0,10,0; "
+                         "needs --push-at)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
+                    help="gait config override (config/<gait>.yaml; a dotted key reaches a nested block), "
+                         "e.g. --set footsteps.step_duration_s=0.25 (repeatable)")
+    ap.add_argument("--stabilizer-set", action="append", default=[], metavar="KEY=YAML",
+                    help="stabilizer override (config/stabilizer.yaml, on top of its per_gait settings), "
+                         "e.g. --stabilizer-set virtual_model=handoff (repeatable)")
+    ap.add_argument("--sim-set", action="append", default=[], metavar="KEY=YAML",
+                    help="simulation override (nao_sim_bridge config/sim.yaml), e.g. --sim-set "
+                         "contact.torsional_friction_m=0.05 (repeatable)")
     a = ap.parse_args(argv)
     if a.gait not in registered_gaits() and ":" not in a.gait:
         ap.error(f"unknown gait {a.gait!r}; choose one of {', '.join(sorted(registered_gaits()))}")
@@ -228,7 +242,33 @@ def main(argv=None) -> int:
     except ValueError as e:
         ap.error(str(e).replace("scenario command must be (vx, vy, wz)", "--vx/--vy/--wz must be finite")
                  .replace("scenario duration_s", "--duration"))
-    log = run_scenario(sc, {"gait": a.gait})
+    if a.push_force is not None and a.push_at is None:
+        ap.error("--push-force needs --push-at (no push is scripted without it)")
+    if a.push_at is not None:
+        try:
+            force = [float(x) for x in (a.push_force or "0,10,0").split(",")]
+        except ValueError:
+            force = []
+        if len(force) != 3 or not all(math.isfinite(f) for f in force):
+            ap.error(f"--push-force must be fx,fy,fz (three finite numbers), got {a.push_force!r}")
+        if not (math.isfinite(a.push_at) and a.push_at >= 0):
+            ap.error(f"--push-at must be a finite time >= 0 [s], got {a.push_at!r}")
+        sc["push"] = {"t_s": a.push_at, "body": "torso", "force_N": force, "duration_s": metrics.PUSH_DURATION_S}
+    from nao_gait_nodes.evaluation.overrides import parse_sets
+    try:
+        cfg = {"gait": a.gait, "gait_config": parse_sets(a.set, "--set"),
+               "stabilizer": parse_sets(a.stabilizer_set, "--stabilizer-set"),
+               "sim": parse_sets(a.sim_set, "--sim-set")}
+        # build what run_scenario builds from them, so a bad key or value is a usage error, not a traceback
+        from nao_gait_nodes.gaits import make_gait
+        from nao_gait_nodes.control.stabilizer import stabilizer_config
+        from nao_sim_bridge.sim import NaoSim
+        make_gait(a.gait, cfg["gait_config"] or None)
+        stabilizer_config(dict(cfg["stabilizer"], gait=a.gait))
+        NaoSim(cfg["sim"] or None)
+    except ValueError as e:
+        ap.error(str(e))
+    log = run_scenario(sc, cfg)
     from nao_gait_nodes.evaluation.scenarios import default_step_duration   # the gait's own T, as bag_report --gait
     print(metrics.summary(log, step_duration_s=default_step_duration(a.gait)))
     return 0
