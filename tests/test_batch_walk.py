@@ -56,6 +56,14 @@ def test_drift_and_heading():
     # a commanded turn is not a heading error
     d = metrics.drift(t, pos, rpy, (0.1, 0.0, np.radians(0.5)))
     assert d["drift_cm_per_m"] is None and abs(d["heading_change_deg"]) < 0.1
+    # a run shorter than the 2 s steady start has walked too little for a ratio: none, but the
+    # displacements are still there (a 1 s run printed 300+ cm/m "over 0.00 m" before)
+    short = t < 1.5
+    d = metrics.drift(t[short], pos[short], rpy[short], (0.1, 0.0, 0.0))
+    assert d["drift_cm_per_m"] is None and d["along_m"] == pytest.approx(0.1 * (1.24 - 0.25), rel=1e-6)
+    long_enough = t < 2.05                                   # 0 .. 2.04 s: reaches the steady start
+    assert metrics.drift(t[long_enough], pos[long_enough], rpy[long_enough], (0.1, 0.0, 0.0))["drift_cm_per_m"] \
+        == pytest.approx(2.0, rel=1e-6)
 
 
 def test_fall_and_rejection_time():

@@ -153,6 +153,9 @@ def main(argv=None) -> int:
     if r["drift_cm_per_m"] is not None:
         print(f"drift: {r['drift_cm_per_m']:.2f} cm per m walked ({100 * r['perp_m']:+.1f} cm over "
               f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
+    elif r.get("along_m") is not None:
+        print(f"drift: — (run shorter than the 2 s steady start; {100 * r['perp_m']:+.1f} cm across over "
+              f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
     else:
         print(f"heading change beyond the command: {r['heading_change_deg']:+.2f} deg")
     sw = r["swing"]

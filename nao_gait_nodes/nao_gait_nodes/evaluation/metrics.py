@@ -205,12 +205,17 @@ def com_swing_per_cycle(t, com, command=(1.0, 0.0), cycle_config: Optional[dict]
     return out
 
 
-def drift(t, torso_pos, torso_rpy, command) -> dict:
+def drift(t, torso_pos, torso_rpy, command, t_start: float = STEADY_START_S) -> dict:
     """Drift (DESIGN §7) of a run: the torso's displacement perpendicular to the commanded
     direction divided by the distance walked along it [cm per m] (straight commands only, else
     None), and the heading change over the run [deg] minus the commanded turn (wz x duration).
     Position and heading at either end = the torso's averaged over the first / last 0.5 s (the
-    torso sways and wobbles in yaw every step); the commanded turn is taken over the same span. Returns {"along_m", "perp_m", "drift_cm_per_m", "heading_change_deg"}."""
+    torso sways and wobbles in yaw every step); the commanded turn is taken over the same span.
+    The ratio needs a run that reaches steady walking (at least ``t_start``, the 2 s steady start of
+    the walking speed): over a shorter run the robot has walked a few centimetres, mostly its first
+    step, and the ratio is noise (a 1 s run printed hundreds of cm per m "over 0.00 m"); there
+    ``drift_cm_per_m`` is None, the displacements are still given.
+    Returns {"along_m", "perp_m", "drift_cm_per_m", "heading_change_deg"}."""
     t = np.asarray(t, float)
     p = np.asarray(torso_pos, float)[:, :2]
     yaw = np.unwrap(np.asarray(torso_rpy, float)[:, 2])
@@ -226,7 +231,7 @@ def drift(t, torso_pos, torso_rpy, command) -> dict:
         dp = p[last].mean(axis=0) - p[first].mean(axis=0)
         along, perp = float(dp @ u), float(dp @ np.array([-u[1], u[0]]))
         out.update(along_m=along, perp_m=perp,
-                   drift_cm_per_m=100.0 * abs(perp) / along if along > 0 else None)
+                   drift_cm_per_m=100.0 * abs(perp) / along if along > 0 and t[-1] - t[0] >= t_start else None)
     return out
 
 
