@@ -66,9 +66,9 @@ def push_points() -> dict:
     pushed from the back", Section VI-B); ``shoulder`` the right shoulder joint (ShoulderOffsetY,
     ShoulderOffsetZ), where it pushed ASIMO sideways ("the robot's right shoulder was pushed from
     right to left", Fig. 11); ``torso_com`` the torso body's CoM (every figure before issue 9 part D)."""
+    from nao_sim_bridge.config_util import load_yaml
     from nao_sim_bridge.model import PARAMS_YAML
-    with open(PARAMS_YAML) as f:
-        L = yaml.safe_load(f)["links"]
+    L = load_yaml(PARAMS_YAML)["links"]
     return {"torso_com": None, "hip": [0.0, 0.0, -float(L["HipOffsetZ"])],
             "shoulder": [0.0, -float(L["ShoulderOffsetY"]), float(L["ShoulderOffsetZ"])]}
 
