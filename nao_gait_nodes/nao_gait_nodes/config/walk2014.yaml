@@ -84,7 +84,7 @@ k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]. S
                               # gain lifts the toes while the body falls forward: it anti-damps the sagittal sway (the pitch
                               # swing grew +16 / -19 / +28 deg over 4-5 steps into the 0.3277 m/s fall at 17.50 s). rUNSWift
                               # (gyroY/25) and B-Human (gyroForwardBalanceFactor 0.05 on the V6) use the positive sign.
-                              # +0.02 (batch 20 s from t = 0, benchmarks/walk2014_margin.py): 0 falls over 15 forward commands
+                              # +0.02 (batch 20 s from t = 0, benchmarks/walk2014_margin.py): 0 falls over 16 forward commands
                               # 0.29-0.35 m/s (-0.02: 8 of the 10 in 0.30-0.35), 0.3277 walks 28.70 cm/s, 0.1043 sideward 9.11
                               # cm/s; but the scenario runner's 0.8 N s push at 10 s is rejected in 1.04 s instead of 0.00 s
                               # (pushes at 9.75 / 10.15 / 10.30 / 10.50 s: 0.00 / 1.44 / 1.82 / 1.25 s; -0.02: 0.67 / 1.19 /
