@@ -2,8 +2,12 @@
 
 psi_ref(t) = psi_0 + integral of the commanded turn rate wz; the gait is commanded
 wz + k_psi * wrap(psi_ref - psi_f), with psi_f the IMU torso yaw low-passed over ``filter_tau_s``
-(the torso wobbles in yaw every step). Parameters: ``config/heading_hold.yaml``. While the command
-is zero nothing is corrected (the robot stands; a stand must not turn on the spot).
+(the torso wobbles in yaw every step). The filter predicts with the commanded turn rate
+(psi_f += wz dt, then psi_f += a wrap(psi_imu - psi_f), a = 1 - exp(-dt / tau)), so it filters the
+deviation from the commanded heading only: a plain low-pass lags a turn at wz by wz * tau (5.2 deg
+at 0.3 rad/s and tau 0.3 s), which the loop then "corrects" into an over-turn (issue 8 p8y).
+Straight (wz = 0) it is the plain low-pass, bit for bit. Parameters: ``config/heading_hold.yaml``.
+While the command is zero nothing is corrected (the robot stands; a stand must not turn on the spot).
 """
 from __future__ import annotations
 
@@ -58,7 +62,8 @@ class HeadingHold:
         self._t = float(t_s)
         tau = float(self.cfg["filter_tau_s"])
         a = 1.0 if tau == 0 else 1.0 - math.exp(-dt / tau)
-        self.psi_f = wrap(self.psi_f + a * wrap(psi_imu - self.psi_f))
+        pred = self.psi_f + wz_cmd * dt            # the commanded turn: no filter lag in a turn
+        self.psi_f = wrap(pred + a * wrap(psi_imu - pred))
         if not walking:
             # standing: the reference follows the robot (a new walk keeps the heading it starts with)
             self.psi_ref = self.psi_f
