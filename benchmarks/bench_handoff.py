@@ -9,13 +9,15 @@ Tests per variant (the scenario runner's specs and figures, batch mode, commande
            metrics.disturbance_rejection_time, DESIGN §7),
 ``slow``   20 s at 0.15 m/s forward.
 Usage: python3 benchmarks/bench_handoff.py [--gaits zmp_preview ...] [--variants local handoff_1.0 ...]
-[--tests fast push slow fwd10 fwd20 side] [--jobs 2]; variant handoff_0.25_dcm0 sets
+[--tests fast push slow fwd10 fwd20 side sway] [--jobs 2] [--stabilizer JSON]; variant handoff_0.25_dcm0 sets
 zmp_preview.virtual_dcm_limit_m to 0 (unbounded)."""
 from __future__ import annotations
 
 import argparse
 import copy
+import json
 import sys
+from typing import Optional
 from concurrent.futures import ProcessPoolExecutor
 
 from nao_gait_nodes.evaluation import scenarios as S
@@ -24,7 +26,9 @@ GAITS = ("zmp_preview", "lipm3d", "walk2014")
 VARIANTS = ("local", "handoff_1.0", "handoff_0.5", "handoff_0.25")
 TESTS = {"fast": ("forward_thesis", None), "push": ("push", None), "slow": ("forward", 0.15),
          # further commands (not in the default set): 0.10 and 0.20 m/s forward, the thesis's sideward
-         "fwd10": ("forward", 0.10), "fwd20": ("forward", 0.20), "side": ("sideward_thesis", None)}
+         "fwd10": ("forward", 0.10), "fwd20": ("forward", 0.20), "side": ("sideward_thesis", None),
+         # the thesis's CoM swinging offset run (T = 0.2 s, scenarios sway)
+         "sway": ("sway", None)}
 DEFAULT_TESTS = ("fast", "push", "slow")
 
 
@@ -43,19 +47,19 @@ def variant_config(gait: str, variant: str) -> tuple:
     return gc, {"virtual_model": "handoff", "virtual_torque_gain": g}
 
 
-def spec_of(gait: str, variant: str, test: str, cfg: dict) -> S.RunSpec:
+def spec_of(gait: str, variant: str, test: str, cfg: dict, stabilizer_extra: Optional[dict] = None) -> S.RunSpec:
     name, speed = TESTS[test]
     spec = S.make_spec(gait, name, cfg, speed=speed)
     g, s = variant_config(gait, variant)
     spec.config = copy.deepcopy(spec.config)
     spec.config["gait_config"] = dict(spec.config.get("gait_config") or {}, **g)
-    spec.config["stabilizer"] = s
+    spec.config["stabilizer"] = dict(s, **(stabilizer_extra or {}))
     return spec
 
 
 def one(task):
-    gait, variant, test, cfg = task
-    r = S.run_batch(spec_of(gait, variant, test, cfg), cfg)
+    gait, variant, test, cfg, extra = task
+    r = S.run_batch(spec_of(gait, variant, test, cfg, extra), cfg)
     f = r.figures
     return gait, variant, test, f
 
@@ -71,6 +75,9 @@ def fmt(test: str, f: dict) -> str:
         s += ", reject " + ("n/a" if rt is None else f"{rt:.2f} s")
     if test != "push" and f.get("drift_cm_per_m") is not None:
         s += f", drift {f['drift_cm_per_m']:.2f} cm/m"
+    if test == "sway" and f.get("com_swing_median_m") is not None:
+        s += (f", CoM swing {1000 * f['com_swing_median_m']:.2f} / {1000 * f['com_swing_max_m']:.2f} mm"
+              f" (median / max), cycle {f['gait_cycle_s']:.3f} s")
     return s
 
 
@@ -80,9 +87,13 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS))
     ap.add_argument("--tests", nargs="+", default=list(DEFAULT_TESTS), choices=list(TESTS))
     ap.add_argument("--jobs", type=int, default=2, help="parallel batch runs (the machine is shared)")
+    ap.add_argument("--stabilizer", type=json.loads, default={},
+                    help='further stabilizer overrides for every variant, JSON, e.g. \'{"swing_tilt_compensation": false}\'')
     a = ap.parse_args(argv)
+    if not isinstance(a.stabilizer, dict):
+        ap.error("--stabilizer must be a JSON object")
     cfg = S.runner_config()
-    tasks = [(g, v, t, cfg) for g in a.gaits for v in a.variants for t in a.tests]
+    tasks = [(g, v, t, cfg, a.stabilizer) for g in a.gaits for v in a.variants for t in a.tests]
     with ProcessPoolExecutor(max_workers=a.jobs) as ex:
         for gait, variant, test, f in ex.map(one, tasks):
             print(f"{gait:12s} {variant:13s} {test:5s} {fmt(test, f)}", flush=True)

@@ -137,6 +137,7 @@ VARIANTS = [
                 "error_estimate": "kinematic"}, 0),
     ("walk2014", {"swing_tilt_compensation": False, "torque_ratio_double": 0.5}, 3),   # + flight
     ("zmp_preview", {}, -1),                                          # safe stand from 0.7 s
+    ("walk2014", {"swing_tilt_blend_height_m": 0.02, "swing_relative_to": "desired"}, 0),
 ]
 
 

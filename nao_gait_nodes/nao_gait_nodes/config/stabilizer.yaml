@@ -79,6 +79,12 @@ servo_sag_feedforward:
 # (measured torso tilt) in single support; see Stabilizer.plain_ik.
 swing_tilt_compensation: true
 swing_relative_to: measured  # measured: FK of the measured support leg; desired: the planned support sole
+# Blend of that placement with the plan's by the planned swing height dz above the support sole:
+# w = smoothstep(dz / h), 0 at lift-off and touch-down. null = w 1 throughout single support, so the
+# targets jump where double support takes both soles from the plan (ZMP preview at touch-down: knee
+# -8 deg in 5 ms; the robot is thrown up 9.5 mm and turns and slides on the nearly unloaded new
+# support sole; issue 8 p8y).
+swing_tilt_blend_height_m: null
 # Safe stand when the tiers above stop answering (nao_gait_nodes/control/safe_stand.py; the bridge's
 # tier_loss_timeout_s starts it, realtime mode): land the swing foot over safe_stand_land_s, then
 # shift the CoM to the middle of the feet over safe_stand_shift_s. Assumptions: 0.1 s is about

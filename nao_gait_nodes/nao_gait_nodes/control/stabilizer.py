@@ -151,6 +151,10 @@ class Stabilizer:
         self._every = max(1, int(c["ik_every_n"]))
         self._tilt_comp = bool(c["swing_tilt_compensation"])
         self._swing_measured = c["swing_relative_to"] == "measured"
+        h = c.get("swing_tilt_blend_height_m")
+        if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+            raise ValueError(f"swing_tilt_blend_height_m must be null or a positive height [m], got {h!r}")
+        self._blend_h = None if h is None else float(h)
         self._gv = float(c["virtual_torque_gain"])
         self._w_ret = 2 * math.pi * float(c["virtual_return_hz"])
         self._dc_lim = float(c["virtual_offset_limit_m"])
@@ -336,14 +340,36 @@ class Stabilizer:
         soles = {"left": r.l_sole, "right": r.r_sole}
         s_sup, s_swg = soles[sup], soles[swg]
         pose = {sup: sole_in_torso_t(s_sup, torso, r.R_torso)}
-        Rt = rpy_t(roll, pitch, r.yaw)
+        w = r.swing_blend
+        if w < 1.0:
+            # swing_tilt_blend_height_m: w * this placement + (1 - w) * the plan's (w = 0 near the
+            # floor), so the targets do not jump at touch-down and lift-off, where double support
+            # takes both soles from the plan (issue 8 p8y)
+            Rt = rpy_t(w * roll, (1.0 - w) * r.torso_pitch + w * pitch, r.yaw)
+        else:
+            Rt = rpy_t(roll, pitch, r.yaw)
         if self._swing_measured:
             p_sup, _ = kin.fk_t(sup, *[qm[i] for i in _LEG[sup]])
+            if w < 1.0:
+                p_p = mat_t_vec(r.R_torso, (s_sup[0] - torso[0], s_sup[1] - torso[1], s_sup[2] - torso[2]))
+                p_sup = (w * p_sup[0] + (1.0 - w) * p_p[0], w * p_sup[1] + (1.0 - w) * p_p[1],
+                         w * p_sup[2] + (1.0 - w) * p_p[2])
         else:                      # the desired support sole, seen from the tilted torso
             p_sup = mat_t_vec(Rt, (s_sup[0] - torso[0], s_sup[1] - torso[1], s_sup[2] - torso[2]))
         d = mat_t_vec(Rt, (s_swg[0] - s_sup[0], s_swg[1] - s_sup[1], s_swg[2] - s_sup[2]))
         pose[swg] = ((p_sup[0] + d[0], p_sup[1] + d[1], p_sup[2] + d[2]), mat_t_rot_z(Rt, s_swg[3]))
         return kin.ik_t(pose["left"], pose["right"], clamp=True)[:2]
+
+    def _swing_blend_weight(self, r) -> float:
+        """Weight w of the single-support swing placement (swing_tilt_compensation) against the
+        plan's: 1 when swing_tilt_blend_height_m h is null; else w = smoothstep(clip(dz / h, 0, 1)),
+        dz = the planned swing sole's height above the support sole. So w is 0 at lift-off and
+        touch-down, as in double support, which takes both soles from the plan."""
+        if self._blend_h is None or r.double:
+            return 1.0
+        sw, su = (r.r_sole, r.l_sole) if r.support > 0 else (r.l_sole, r.r_sole)
+        w = min(max((sw[2] - su[2]) / self._blend_h, 0.0), 1.0)
+        return w * w * (3.0 - 2.0 * w)
 
     # ------------------------------------------------------------------ hip-roll compliance
     def _hip_roll_compliance_config(self, hc: dict):
@@ -559,6 +585,7 @@ class Stabilizer:
         ra[J._R_ANKOFF:J._R_ANKOFF + 2], ra[J._R_YAW] = r.ankle_offset, r.yaw
         ra[J._R_RTORSO:J._R_RTORSO + 9], ra[J._R_DOUBLE] = r.R_torso, r.double
         ra[J._R_FEET] = 0.0 if len(r.feet) == 2 else (1.0 if r.feet[0][0] == "left" else -1.0)
+        ra[J._R_BLEND] = r.swing_blend
         if r._single is None:
             ra[J._R_CS:J._R_CS + 2], ra[J._R_LO:J._R_LO + 2], ra[J._R_HI:J._R_HI + 2] = r._cs, r._lo, r._hi
         if self._hrc is not None:
@@ -629,6 +656,7 @@ class _ScalarReference:
         self.double = not abs(self.support) > 0.5
         self.ankle_feet = ("L", "R") if self.double else (("L",) if self.support > 0 else ("R",))
         self._stab = stab
+        self.swing_blend = stab._swing_blend_weight(self)
         self._single = poly[0] if len(poly) == 1 else None
         if self._single is None:
             # double support: the box spanned by the two foot rectangles (yaws ~ equal when walking)

@@ -45,7 +45,8 @@ S_SIZE = 32
  _R_YAW, _R_RTORSO, _R_DOUBLE, _R_FEET, _R_CS, _R_LO, _R_HI, _R_HRC) = (0, 1, 4, 7, 9, 13, 17, 18, 19,
                                                                         21, 22, 23, 32, 33, 34, 36,
                                                                         38, 40)
-R_SIZE = 44                                     # _R_HRC: (flag, rad) for LHipRoll, then RHipRoll
+_R_BLEND = 44                                   # w of the swing placement (Stabilizer._swing_blend_weight)
+R_SIZE = 45                                     # _R_HRC: (flag, rad) for LHipRoll, then RHipRoll
 # ---- state array (Stabilizer._jit_state), kept between steps
 _X_GYRO, _X_DVF, _X_DXPREV, _X_HAVE_PREV, _X_DC, _X_DCV, _X_N = 0, 3, 5, 7, 8, 10, 12
 X_SIZE = 13
@@ -396,9 +397,17 @@ def plain_ik(sc, kp, ji, ra, cx, cy, use_meas, qm, roll, pitch):
     sup = 0 if support > 0 else 1
     a, b = (L, R) if sup == 0 else (R, L)           # support sole, swing sole
     p_s, R_s = _sole_in_torso(ra[a], ra[a + 1], ra[a + 2], ra[a + 3], tx, ty, tz, Rtor)
-    Rt = rpy_t(roll, pitch, ra[_R_YAW])
+    w = ra[_R_BLEND]
+    if w < 1.0:
+        Rt = rpy_t(w * roll, (1.0 - w) * ra[_R_PITCH] + w * pitch, ra[_R_YAW])
+    else:
+        Rt = rpy_t(roll, pitch, ra[_R_YAW])
     if sc[_S_SWING_MEAS] != 0.0:
         p_sup, _ = _leg_fk(kp, ji, sup, qm)
+        if w < 1.0:
+            p_p = _mat_t_vec(Rtor, ra[a] - tx, ra[a + 1] - ty, ra[a + 2] - tz)
+            p_sup = (w * p_sup[0] + (1.0 - w) * p_p[0], w * p_sup[1] + (1.0 - w) * p_p[1],
+                     w * p_sup[2] + (1.0 - w) * p_p[2])
     else:
         p_sup = _mat_t_vec(Rt, ra[a] - tx, ra[a + 1] - ty, ra[a + 2] - tz)
     d = _mat_t_vec(Rt, ra[b] - ra[a], ra[b + 1] - ra[a + 1], ra[b + 2] - ra[a + 2])
