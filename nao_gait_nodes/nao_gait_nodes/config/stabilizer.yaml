@@ -115,6 +115,11 @@ per_gait:
   # virtual_model stays local (issue 8 item 2): the hand-off (with zmp_preview use_virtual_torque)
   # rejects the push faster (0.00 vs 1.51 s) but drifts sideward 1.98 vs 0.81 cm/m, and the t = 0 start
   # passes only at its edge (+2.91 deg against 3; issue 8 p8z, README "Virtual-torque hand-off per gait").
+  # swing_tilt_blend_height_m (issue 8 p8y) is left off here too (opt-in): 0.02 (the swing apex) takes
+  # out the touch-down vault (thesis forward 26.48 vs 25.27 cm/s, push 0.00 vs 1.51 s, heading RMS
+  # 0.17-0.19 vs 1.8-1.9 deg, hand-off start +0.07 deg) but the T = 0.2 s CoM swing rises 7.59 -> 8.14 mm;
+  # 0.01 fails the start test's drift (3.56 cm/m, bound 3.5). Walk2014 jumps at its switches as well
+  # (hip/knee 7.9 deg in 5 ms; 1.3 with 0.02), not measured further (README "Starting, stopping, steering").
   zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
   # lipm3d: no double support and re-planning from the observed CoM: falls within 2 s with the
   # shared defaults (stepping in place too); walks 20 s with the sagittal loop on and the swing
