@@ -75,11 +75,23 @@ fsr_dt_s: 0.005               # sample period of the filter: the state manager's
 # gyro feedback on the support ankle: offset = k * filtered gyro
 gyro_dt_s: 0.02               # the gyro filter runs once per plan (the planner period; its first sample's dt)
 gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 10 ms (paper) = -ln(0.8)/0.01
-# Measured on the simulated NAO (batch, 20 s, 0.15 m/s forward and 0.05 m/s sideward), once the
-# stabilizer applies the offsets: pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fall or slow
-# down forward walking (falls at 2.5-10 s); roll +0.02 alone walks (7.3 cm/s); pitch -0.02 with
-# roll +0.02 walks both ways (10.2 cm/s forward, 4.3 cm/s sideward; without feedback 9.7 / 4.5).
-k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]
+# History: first measured with the URDF-effort servos (batch, 20 s, 0.15 m/s forward and 0.05 m/s
+# sideward): pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fell or slowed down forward walking; roll
+# +0.02 alone walked; pitch -0.02 with roll +0.02 walked both ways. With the DS6 servos at the thesis's
+# speeds the pitch sign matters (below; issue 8 part K).
+k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]. SIGN (issue 8 part K, measured): gyro y > 0 is the
+                              # torso pitching forward (nose down, torso frame) and +AnklePitch is toe down, so this negative
+                              # gain lifts the toes while the body falls forward: it anti-damps the sagittal sway (the pitch
+                              # swing grew +16 / -19 / +28 deg over 4-5 steps into the 0.3277 m/s fall at 17.50 s). rUNSWift
+                              # (gyroY/25) and B-Human (gyroForwardBalanceFactor 0.05 on the V6) use the positive sign.
+                              # +0.02 (batch 20 s from t = 0, benchmarks/walk2014_margin.py): 0 falls over 16 forward commands
+                              # 0.29-0.35 m/s (-0.02: 8 of the 10 in 0.30-0.35), 0.3277 walks 28.70 cm/s, 0.1043 sideward 9.11
+                              # cm/s; but the scenario runner's 0.8 N s push at 10 s is rejected in 1.04 s instead of 0.00 s
+                              # (pushes at 9.75 / 10.15 / 10.30 / 10.50 s: 0.00 / 1.44 / 1.82 / 1.25 s; -0.02: 0.67 / 1.19 /
+                              # 0.59 / 7.33 s), so it is not the default (the acceptance rule of part K keeps the push
+                              # figure); see README "Walk2014: the gyro feedback's sign (issue 8, part K)"
+k_ankle_pitch_backward: null  # the gain while the torso pitches back (gyro y < 0); null = k_ankle_pitch (rUNSWift). B-Human's
+                              # release uses a larger backward factor (0.1 against 0.05 forward on the V6)
 k_ankle_roll: 0.02            # ankle roll offset per gyro x [rad per rad/s]
 max_ankle_offset_rad: 0.15    # clamp of the feedback offsets
 # No imposed sway (the sway arises from lifting the feet). Kept for the reference figure
