@@ -68,22 +68,24 @@ def test_lipm_swing_offset_at_step_duration_0_2s():
     assert 0.3 * model < measured < 3.0 * model
 
 
-# Commanded at the thesis's forward speeds from standing at t = 0 (issue 8, part B), 8 s of the
-# 20 s run: 3D-LIPM fell at 2.95 s (its 0.10 m step clamp stopped the dead-beat placement and the
-# pendulum ran away), Walk2014 at 4.6 s (the new support foot tipped onto its heel at every late
-# FSR switch and pivoted in yaw). Minimum speeds: 3D-LIPM the thesis's 32.50 cm/s; Walk2014 does not
-# reach its 32.77 (batch 20 s: 27.8 cm/s), so what it walks less a margin for the ramp-up.
-THESIS_FORWARD = {"lipm3d": (0.325, 0.325), "walk2014": (0.3277, 0.25)}
+# Commanded at the thesis's forward speeds from standing at t = 0 (issue 8, part B): 3D-LIPM fell at
+# 2.95 s (its 0.10 m step clamp stopped the dead-beat placement and the pendulum ran away), 8 s of
+# the 20 s run; Walk2014 at 4.6 s (the new support foot tipped onto its heel at every late FSR switch
+# and pivoted in yaw), later at 17.50 s (its gyro ankle feedback had the sign that anti-damps the
+# sagittal sway; issue 8 part K), so it runs the thesis's whole 20 s. Minimum speeds: 3D-LIPM the
+# thesis's 32.50 cm/s; Walk2014 does not reach its 32.77 (batch 20 s: 28.70 cm/s, its steps last
+# T + the pressure filter's lag while it strides v T), so what it walks less 2.5 %.
+THESIS_FORWARD = {"lipm3d": (0.325, 0.325, 8.0), "walk2014": (0.3277, 0.28, 20.0)}
 
 
 @pytest.mark.parametrize("gait", sorted(THESIS_FORWARD))
 def test_thesis_forward_speed_from_t0_without_fall(gait):
-    vx, v_min = THESIS_FORWARD[gait]
-    log = run_scenario({"command": [vx, 0.0, 0.0], "duration_s": 8.0, "command_at_s": 0.0}, {"gait": gait})
+    vx, v_min, duration_s = THESIS_FORWARD[gait]
+    log = run_scenario({"command": [vx, 0.0, 0.0], "duration_s": duration_s, "command_at_s": 0.0}, {"gait": gait})
     assert log.fallen is None, f"{gait} commanded {vx} m/s fell at t = {log.fallen:.2f} s"
     d = metrics.drift(log.t, log.torso_pos, log.torso_rpy, (vx, 0.0))
     v = metrics.walking_speed(log.t, log.torso_pos, (vx, 0.0))
-    print(f"\n{gait} at {100 * vx:.2f} cm/s commanded: {100 * v:.2f} cm/s over 2-8 s, "
+    print(f"\n{gait} at {100 * vx:.2f} cm/s commanded: {100 * v:.2f} cm/s over 2-{duration_s:g} s, "
           f"heading {d['heading_change_deg']:+.2f} deg, drift {d['drift_cm_per_m']:.2f} cm/m")
     assert v > v_min
     assert abs(d["heading_change_deg"]) < 3.0

@@ -79,17 +79,18 @@ gyro_omega_c_radps: 22.3      # first-order gyro filter; 0.8 old / 0.2 new per 1
 # sideward): pitch +0.07 / -0.07, +0.02 and +0.01-with-roll fell or slowed down forward walking; roll
 # +0.02 alone walked; pitch -0.02 with roll +0.02 walked both ways. With the DS6 servos at the thesis's
 # speeds the pitch sign matters (below; issue 8 part K).
-k_ankle_pitch: -0.02          # ankle pitch offset per gyro y [rad per rad/s]. SIGN (issue 8 part K, measured): gyro y > 0 is the
-                              # torso pitching forward (nose down, torso frame) and +AnklePitch is toe down, so this negative
-                              # gain lifts the toes while the body falls forward: it anti-damps the sagittal sway (the pitch
-                              # swing grew +16 / -19 / +28 deg over 4-5 steps into the 0.3277 m/s fall at 17.50 s). rUNSWift
-                              # (gyroY/25) and B-Human (gyroForwardBalanceFactor 0.05 on the V6) use the positive sign.
+k_ankle_pitch: 0.02           # ankle pitch offset per gyro y [rad per rad/s]; rUNSWift's sign (gyroY/25) and B-Human's
+                              # (gyroForwardBalanceFactor 0.05 on the V6). SIGN (issue 8 part K, measured): gyro y > 0 is the
+                              # torso pitching forward (nose down, torso frame) and +AnklePitch is toe down, so the positive
+                              # gain presses the toes while the body falls forward and damps the sagittal sway. The earlier
+                              # -0.02 (chosen at 0.15 m/s on the URDF servo caps) anti-damped it: the pitch swing grew
+                              # +16 / -19 / +28 deg over 4-5 steps into the 0.3277 m/s fall at 17.50 s.
                               # +0.02 (batch 20 s from t = 0, benchmarks/walk2014_margin.py): 0 falls over 16 forward commands
                               # 0.29-0.35 m/s (-0.02: 8 of the 10 in 0.30-0.35), 0.3277 walks 28.70 cm/s, 0.1043 sideward 9.11
-                              # cm/s; but the scenario runner's 0.8 N s push at 10 s is rejected in 1.04 s instead of 0.00 s
-                              # (pushes at 9.75 / 10.15 / 10.30 / 10.50 s: 0.00 / 1.44 / 1.82 / 1.25 s; -0.02: 0.67 / 1.19 /
-                              # 0.59 / 7.33 s), so it is not the default (the acceptance rule of part K keeps the push
-                              # figure); see README "Walk2014: the gyro feedback's sign (issue 8, part K)"
+                              # cm/s. The 0.8 N s push's rejection depends on the push time: at 9.75 / 10.00 (the scenario
+                              # runner's) / 10.15 / 10.30 / 10.50 s it is 0.00 / 1.04 / 1.44 / 1.82 / 1.25 s (mean 1.11 s;
+                              # -0.02: 0.67 / 0.00 / 1.19 / 0.59 / 7.33 s, mean 1.96 s); see README "Walk2014: the gyro
+                              # feedback's sign (issue 8, part K)"
 k_ankle_pitch_backward: null  # the gain while the torso pitches back (gyro y < 0); null = k_ankle_pitch (rUNSWift). B-Human's
                               # release uses a larger backward factor (0.1 against 0.05 forward on the V6)
 k_ankle_roll: 0.02            # ankle roll offset per gyro x [rad per rad/s]
