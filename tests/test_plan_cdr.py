@@ -90,3 +90,55 @@ def test_plan_from_cdr_equals_plan_from_msg_or_declines():
         plan_from_cdr(plan_to_cdr(p, 20.0))
     with pytest.raises(NotPlain):                                               # another message entirely
         plan_from_cdr(plan_to_cdr(p, 1.234)[:-20])
+
+
+def test_reference_state_and_prediction_bytes_are_the_wire_form_of_their_messages():
+    """The state manager's /gait/reference and /gait/predicted_state and the bridge's
+    /stabilizer/state, written as bytes (plan_cdr), equal rclpy's serialization of the messages
+    trajectory_codec builds, byte for byte (NaN, -0.0 and the optional fields included)."""
+    from nao_gait_nodes.gaits.gait_api import Reference
+    from nao_gait_nodes.nodes.plan_cdr import predicted_to_cdr, references_to_cdr, stabilizer_state_to_cdr
+    rng = np.random.default_rng(3)
+    for i in range(60):
+        a = lambda n: rng.normal(size=n)                                      # noqa: E731
+        ref = Reference(t_s=0.005 * i + 0.0025 * (i % 3), com=a(3), com_vel=a(3), zmp=a(2), l_sole=a(4),
+                        r_sole=a(4), support=float(rng.choice([-1.0, 0.0, 1.0])), torso_pitch=float(a(1)[0]),
+                        extra={"dcm": a(2)} if i % 2 else {}, ankle_offset=a(2) if i % 4 else np.zeros(2),
+                        flight=bool(i % 5 == 0))
+        if i % 7 == 0:
+            ref.com_vel[1], ref.zmp[0] = np.nan, -0.0
+        t_ans = ref.t_s - 0.005 * (i % 2)
+        assert references_to_cdr([ref], t_ans) == wire(tc.references_to_msg([ref], t_ans)), i
+        two = [ref, Reference(t_s=ref.t_s + 0.005, com=a(3), com_vel=a(3), zmp=a(2), l_sole=a(4), r_sole=a(4),
+                              support=0.0)]
+        assert references_to_cdr(two, t_ans) == wire(tc.references_to_msg(two, t_ans)), i
+        state = {"dc": a(2), "dcv": a(2), "virt_acc": a(2)}
+        if i % 3 == 0:
+            state["dc"][0] = -0.0
+        assert stabilizer_state_to_cdr(state, 0.005 * i) == wire(tc.stabilizer_state_to_msg(state, 0.005 * i)), i
+        pred = {"t_s": 0.02 * i, "com": a(3), "com_vel": a(3), "virt_acc": a(2), "virt_dt_s": 0.005 * (i % 4)}
+        if i % 2:
+            del pred["virt_dt_s"]
+        assert predicted_to_cdr(pred) == wire(tc.predicted_to_msg(pred)), i
+
+
+def test_marker_bytes_are_the_wire_form_of_the_marker_array():
+    """/gait/markers as bytes (marker_cdr) = the MarkerArray the gait node built, byte for byte,
+    for plans of several shape layouts, each layout's template used again with new values."""
+    from nao_gait_nodes.nodes.marker_cdr import marker_array, markers_to_cdr
+    from nao_gait_nodes.nodes.viz import plan_shapes, sole_box
+    rng = np.random.default_rng(8)
+    box = sole_box()
+    layouts = set()
+    for i in range(24):
+        plan = _valid_plan(rng, 44 if i % 3 else 30, full=bool(i % 2))
+        k = 1 + i % 4                    # k distinct sole poses per foot (repeated as in a walk)
+        for soles in (plan.l_sole, plan.r_sole):
+            soles[:] = soles[rng.integers(0, k, len(soles))]
+        if i % 5 == 0:
+            plan.dcm[:] = np.nan         # a line with < 2 finite points is left out
+        shapes = plan_shapes(plan, box)
+        layouts.add(tuple((s["ns"], len(s.get("points", ()))) for s in shapes))
+        t_s = 0.02 * i + 0.005
+        assert markers_to_cdr(shapes, t_s) == wire(marker_array(shapes, tc.time_msg(t_s))), i
+    assert len(layouts) < 24             # templates were reused

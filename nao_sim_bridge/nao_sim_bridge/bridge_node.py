@@ -128,7 +128,10 @@ class BridgeNode(Node):
         self._codec = controller_codec(self.core.controller)
         self._stab_state = None
         if self._codec is not None:
-            self._stab_state = self._codec.controller_state_to_msg
+            # the wire bytes where the codec writes them directly (publish(bytes): no message
+            # objects, no conversion), else the message
+            self._stab_state = getattr(self._codec, "controller_state_to_cdr", None) or \
+                self._codec.controller_state_to_msg
             self.pub["/stabilizer/state"] = contract_publisher(self, "/stabilizer/state")
         self._make_messages()
         self._start_robot_description_and_tf()

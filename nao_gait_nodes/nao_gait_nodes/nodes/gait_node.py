@@ -15,7 +15,6 @@ poses of that keyframe from the robot model, as the batch runner does.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -28,6 +27,7 @@ from nao_sim_bridge.ros_util import ParamRule, contract_publisher, contract_subs
 
 from nao_gait_nodes.nodes import trajectory_codec as tc
 from nao_gait_nodes.nodes.plan_cdr import plan_to_cdr
+from nao_gait_nodes.nodes.marker_cdr import marker_array, markers_to_cdr
 from nao_sim_bridge import contract
 from nao_sim_bridge.validation import (CycleWindow, check_cmd_vel, check_fsr_cells, check_imu, check_joint_state,
                                        load_limits)
@@ -138,24 +138,7 @@ class GaitNode(Node):
 
     def _markers(self, plan, stamp):
         """The plan as a MarkerArray (viz.plan_shapes): footsteps, ZMP, CoM and DCM paths."""
-        from geometry_msgs.msg import Point
-        from visualization_msgs.msg import Marker, MarkerArray
-        arr = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
-        for k, sh in enumerate(plan_shapes(plan, self._sole_box)):
-            m = Marker(ns=sh["ns"], id=sh.get("id", 0), action=Marker.ADD)
-            m.header.frame_id, m.header.stamp = "world", stamp
-            m.color.r, m.color.g, m.color.b, m.color.a = sh["color"]
-            m.pose.orientation.w = 1.0
-            if sh["kind"] == "line":
-                m.type, m.scale.x = Marker.LINE_STRIP, 0.004
-                m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in sh["points"]]
-            else:
-                m.type = Marker.CUBE
-                m.pose.position.x, m.pose.position.y, m.pose.position.z = sh["xyz"]
-                m.pose.orientation.z, m.pose.orientation.w = math.sin(sh["yaw"] / 2), math.cos(sh["yaw"] / 2)
-                m.scale.x, m.scale.y, m.scale.z = sh["size"]
-            arr.markers.append(m)
-        return arr
+        return marker_array(plan_shapes(plan, self._sole_box), stamp)
 
     def _on_input(self, name: str, msg) -> None:
         try:
@@ -249,7 +232,8 @@ class GaitNode(Node):
             self.after_plan(frame.t_s)
             self.diag.cycle(time.perf_counter() - t0)
             if self.pub_markers is not None:
-                self.pub_markers.publish(self._markers(plan, tc.time_msg(frame.t_s)))
+                # the bytes of self._markers(plan, tc.time_msg(frame.t_s)) (marker_cdr.py)
+                self.pub_markers.publish(markers_to_cdr(plan_shapes(plan, self._sole_box), frame.t_s))
         self.diag.maybe_publish()
 
 

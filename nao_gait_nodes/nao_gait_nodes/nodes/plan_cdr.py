@@ -113,19 +113,35 @@ _Q0 = _quat(0.0, 0.0)
 def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
     """The wire bytes of ``trajectory_codec.plan_to_msg(plan, answered_t_s)``."""
     n = len(plan.t_s)
-    t = _TEMPLATES.get(n)
-    if t is None:
-        t = _TEMPLATES[n] = _Template(n)
     com_vel = plan.com_vel if plan.com_vel is not None else np.full((n, 3), np.nan)
     zmp_ref = plan.zmp_ref if plan.zmp_ref is not None else np.full((n, 2), np.nan)
     ankle = plan.ankle_offset if plan.ankle_offset is not None else np.full((n, 2), np.nan)
     flight = plan.flight if plan.flight is not None else np.zeros(n)
+    return _points_to_cdr(n, answered_t_s, plan.t_s.tolist(), plan.com.tolist(), com_vel.tolist(),
+                          plan.zmp.tolist(), zmp_ref.tolist(), plan.dcm.tolist(), plan.l_sole.tolist(),
+                          plan.r_sole.tolist(), plan.support.tolist(), plan.torso_pitch.tolist(),
+                          ankle.tolist(), flight.tolist())
+
+
+def references_to_cdr(refs, answered_t_s: float) -> bytes:
+    """The wire bytes of ``trajectory_codec.references_to_msg(refs, answered_t_s)`` (the state
+    manager's 5 ms ``/gait/reference``: the plan layout, one point per reference)."""
+    nan2 = tc._NAN2
+    return _points_to_cdr(len(refs), answered_t_s, [r.t_s for r in refs], [r.com for r in refs],
+                          [r.com_vel for r in refs], [r.zmp for r in refs], [nan2] * len(refs),
+                          [r.extra.get("dcm", nan2) for r in refs], [r.l_sole for r in refs],
+                          [r.r_sole for r in refs], [r.support for r in refs], [r.torso_pitch for r in refs],
+                          [r.ankle_offset for r in refs], [float(r.flight) for r in refs])
+
+
+def _points_to_cdr(n, answered_t_s, ts, com, cv, zmp, zr, dcm, ls, rs, sup, pitch, an, fl) -> bytes:
+    """Per point i the arguments of ``trajectory_codec._point`` (sequences indexable by i, numbers
+    as Python or NumPy floats: the same float64 either way) -> the message's wire bytes."""
+    t = _TEMPLATES.get(n)
+    if t is None:
+        t = _TEMPLATES[n] = _Template(n)
     V = t.values
     V[:] = 0.0
-    ts = plan.t_s.tolist()
-    com, zmp, dcm = plan.com.tolist(), plan.zmp.tolist(), plan.dcm.tolist()
-    ls, rs, sup, pitch = plan.l_sole.tolist(), plan.r_sole.tolist(), plan.support.tolist(), plan.torso_pitch.tolist()
-    cv, zr, an, fl = com_vel.tolist(), zmp_ref.tolist(), ankle.tolist(), flight.tolist()
     buf = t.buf
     for i in range(n):
         row = V[i]
@@ -140,7 +156,7 @@ def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
         row[:_NF * 7] = [x for tf in tfs for x in tf]
         o = _NF * 7
         c = o + 6 * _I["com"]
-        row[c:c + 3] = cv[i]
+        row[c:c + 3] = cv[i][:3]
         ph = o + 6 * _I["phase"]
         row[ph:ph + 5] = (pitch[i], ts[i], fl[i], an[i][0], an[i][1])
         d = tc._duration(ts[i] - answered_t_s)
@@ -149,6 +165,91 @@ def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
     struct.pack_into("<iI", buf, t.stamp_off, st.sec, st.nanosec)
     t.f64[t.index] = V.ravel()
     return bytes(buf)
+
+
+# ------------------------------------------------- other fixed layouts (issue 11, p11r)
+class MarkedTemplate:
+    """The wire bytes of one message layout in which only some float64 fields and time stamps
+    change: ``msg`` is a real message (every other field final: names, frame ids, constants such
+    as a rotation's -0.0), ``fields`` the (object, attribute) pairs of its changing float64
+    fields, ``times`` its changing builtin_interfaces Time / Duration objects. As
+    :class:`_Template`: each changing field gets a distinct marker, rclpy serializes the message
+    once, the markers' positions are the offsets; :meth:`bytes` writes new values there."""
+
+    def __init__(self, msg, fields, times=()):
+        for k, (obj, attr) in enumerate(fields):
+            setattr(obj, attr, _marker(k))
+        for j, tm in enumerate(times):
+            tm.sec, tm.nanosec = 0x1A000000 + j, 0x0E000000 + j
+        blob = serialize_message(msg)
+        if blob[:2] != b"\x00\x01":
+            raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
+        words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
+        where: Dict[int, int] = {}
+        for j, w in enumerate(words.tolist()):
+            where.setdefault(w, j)
+        bits = [struct.unpack("<Q", struct.pack("<d", _marker(k)))[0] for k in range(len(fields))]
+        if any(b not in where for b in bits):
+            raise ValueError("plan_cdr: a float64 field of the layout was not found")
+        self.index = np.array([where[b] for b in bits], dtype=np.intp)
+        self.time_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + j, 0x0E000000 + j))
+                         for j in range(len(times))]
+        buf = bytearray(blob)
+        mask = _data_bytes(msg)
+        buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
+        for i, used in enumerate(mask):
+            if not used:
+                buf[4 + i] = 0
+        del buf[4 + len(mask):]
+        self.buf = buf
+        self.f64 = np.frombuffer(self.buf, dtype="<f8", offset=4, count=(len(self.buf) - 4) // 8)
+
+    def bytes(self, values, times=()) -> bytes:
+        """``values``: the float64 fields in ``fields`` order; ``times``: (sec, nanosec) pairs."""
+        self.f64[self.index] = values
+        for off, (sec, nsec) in zip(self.time_off, times):
+            struct.pack_into("<iI", self.buf, off, sec, nsec)
+        return bytes(self.buf)
+
+
+def _one_point_template(msg):
+    p = msg.points[0]
+    fields = [(p.transforms[0].translation, a) for a in "xyz"]
+    fields += [(p.velocities[0].linear, a) for a in "xyz"] + [(p.velocities[0].angular, a) for a in "xy"]
+    fields += [(p.accelerations[0].linear, a) for a in "xy"]
+    return MarkedTemplate(msg, fields, [msg.header.stamp])
+
+
+_ONE_POINT: Dict[str, MarkedTemplate] = {}
+
+
+def stabilizer_state_to_cdr(state: dict, t_s: float) -> bytes:
+    """The wire bytes of ``trajectory_codec.stabilizer_state_to_msg(state, t_s)`` (the bridge's
+    5 ms ``/stabilizer/state``)."""
+    t = _ONE_POINT.get("state")
+    if t is None:
+        z = np.zeros(2)
+        t = _ONE_POINT["state"] = _one_point_template(tc.stabilizer_state_to_msg(
+            {"dc": z, "dcv": z, "virt_acc": z}, 0.0))
+    dc, dcv, acc = state["dc"], state["dcv"], state["virt_acc"]
+    st = tc.time_msg(t_s)
+    return t.bytes((float(dc[0]), float(dc[1]), 0.0, float(dcv[0]), float(dcv[1]), 0.0, 0.0, 0.0,
+                    float(acc[0]), float(acc[1])), ((st.sec, st.nanosec),))
+
+
+def predicted_to_cdr(pred: dict) -> bytes:
+    """The wire bytes of ``trajectory_codec.predicted_to_msg(pred)`` (the state manager's
+    ``/gait/predicted_state``)."""
+    t = _ONE_POINT.get("pred")
+    if t is None:
+        z = np.zeros(3)
+        t = _ONE_POINT["pred"] = _one_point_template(tc.predicted_to_msg(
+            {"t_s": 0.0, "com": z, "com_vel": z, "virt_acc": z, "virt_dt_s": 0.0}))
+    c, v, a = pred["com"], pred["com_vel"], pred["virt_acc"]
+    st = tc.time_msg(pred["t_s"])
+    return t.bytes((float(c[0]), float(c[1]), float(c[2]), float(v[0]), float(v[1]), float(v[2]),
+                    float(pred["t_s"]), float(pred.get("virt_dt_s", 0.0)), float(a[0]), float(a[1])),
+                   ((st.sec, st.nanosec),))
 
 
 # ---------------------------------------------------------------- decoding (the state manager)

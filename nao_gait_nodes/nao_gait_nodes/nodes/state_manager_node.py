@@ -26,7 +26,7 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from nao_gait_nodes.nodes import trajectory_codec as tc
-from nao_gait_nodes.nodes.plan_cdr import NotPlain, plan_from_cdr
+from nao_gait_nodes.nodes.plan_cdr import NotPlain, plan_from_cdr, predicted_to_cdr, references_to_cdr
 from nao_gait_nodes.nodes.node_util import TierDiagnostics, declare_from_yaml, optional_yaml, follow_reset, run_node, step_index
 from nao_gait_nodes.control.tiers import StateManagerTier
 
@@ -196,8 +196,10 @@ class StateManagerNode(Node):
                 self.diag.reject("tick", e)
                 continue
             self.have_plan = True
-            ref_msg = tc.references_to_msg([ref], k * self.p["physics_dt_s"])
-            pred_msg = tc.predicted_to_msg(pred) if pred is not None else None
+            # the bytes of tc.references_to_msg / tc.predicted_to_msg, written without building
+            # the messages (plan_cdr.py; publish(bytes) skips rclpy's conversion)
+            ref_msg = references_to_cdr([ref], k * self.p["physics_dt_s"])
+            pred_msg = predicted_to_cdr(pred) if pred is not None else None
             if pred_msg is not None:
                 self.pub_pred.publish(pred_msg)      # before the reference that releases the bridge
             self.pub_ref.publish(ref_msg)

@@ -207,6 +207,13 @@ def controller_state_to_msg(controller, t_s: float) -> MultiDOFJointTrajectory:
     return stabilizer_state_to_msg(stabilizer_state(controller), t_s)
 
 
+def controller_state_to_cdr(controller, t_s: float) -> bytes:
+    """The wire bytes of :func:`controller_state_to_msg` written without building the message
+    (``plan_cdr.stabilizer_state_to_cdr``; the bridge publishes them every 5 ms)."""
+    from nao_gait_nodes.nodes.plan_cdr import stabilizer_state_to_cdr   # plan_cdr imports this module
+    return stabilizer_state_to_cdr(stabilizer_state(controller), t_s)
+
+
 def stabilizer_state_from_msg(msg) -> dict:
     check_trajectory(msg, ["com_correction"], LIMITS)
     if len(msg.points) != 1 or len(msg.points[0].accelerations) != 1:
