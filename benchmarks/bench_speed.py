@@ -21,6 +21,10 @@ Baseline: raw ``mujoco.mj_step`` of nao_v6.xml at 0.5 ms (the physical limit of 
 * ``realtime``: ``ros_ws/run.sh --realtime --fast-streams`` at factor 1 for --realtime-seconds:
   deadline misses (5 ms cycles ending more than 5 ms after their wall deadline) and falls.
 
+``graph`` and ``realtime`` also give each node's CPU seconds (utime + stime of its process, all
+threads, start-up included, sampled from /proc every 0.2 s): a shared machine's load stretches
+wall time, CPU time much less.
+
 The recorder's figures come from benchmarks/bench_recorder.py. The machine is shared: the load
 average is printed before and after.
 """
@@ -32,6 +36,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -153,33 +158,85 @@ def bench_bridge(sim_s: float, raw: float, rows: list) -> None:
                  f"cpu {r['cpu_s']:.1f} s for {sim_s:g} sim s (sim/wall since node start)"))
 
 
+#: the graph's nodes by the module ``ros2 run`` starts (their CPU seconds are reported)
+NODE_MODULES = {"bridge": "nao_sim_bridge.bridge_node", "recorder": "nao_sim_bridge.recorder_node",
+                "gait node": "nao_gait_nodes.nodes.gait_node", "state manager": "nao_gait_nodes.nodes.state_manager_node"}
+
+
+def _descendants(root: int) -> list:
+    kids = {}
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            try:
+                ppid = int(Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            kids.setdefault(ppid, []).append(int(p))
+    out, todo = [], [root]
+    while todo:
+        q = todo.pop()
+        out.append(q)
+        todo += kids.get(q, [])
+    return out
+
+
+def _sample_node_cpu(root: int, cpu: dict, stop: threading.Event) -> None:
+    """Every 0.2 s until ``stop``: the CPU seconds (utime + stime, all threads) of each graph
+    node below ``root``, by node name (the last sample before the process ended)."""
+    tck = os.sysconf("SC_CLK_TCK")
+    while not stop.is_set():
+        for pid in _descendants(root):
+            try:
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            for name, mod in NODE_MODULES.items():
+                if mod + ":main" in cmd:
+                    cpu[name] = max(cpu.get(name, 0.0), (int(f[11]) + int(f[12])) / tck)
+        stop.wait(0.2)
+
+
 def run_sh(args, tmp: Path) -> tuple:
-    """ros_ws/run.sh with ``args``; (bridge log text, run.sh output)."""
+    """ros_ws/run.sh with ``args``; (bridge log text, run.sh output, CPU seconds per node)."""
     bag = tmp / f"bag_{len(list(tmp.iterdir()))}"
-    out = subprocess.run(["bash", str(ROOT / "ros_ws" / "run.sh"), *args, "--bag", str(bag)],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT).stdout
+    proc = subprocess.Popen(["bash", str(ROOT / "ros_ws" / "run.sh"), *args, "--bag", str(bag)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
+    cpu: dict = {}
+    stop = threading.Event()
+    sampler = threading.Thread(target=_sample_node_cpu, args=(proc.pid, cpu, stop), daemon=True)
+    sampler.start()
+    out = proc.communicate()[0]
+    stop.set()
+    sampler.join()
     m = re.search(r"log dir (\S+)", out)
     log = (Path(m.group(1)) / "nao_sim_bridge.log").read_text() if m else ""
-    return log, out
+    return log, out, cpu
+
+
+def cpu_note(cpu: dict) -> str:
+    """``CPU s: bridge 12.1, recorder 8.0, ...`` (whole process lives, start-up included)."""
+    return "CPU s: " + ", ".join(f"{k} {cpu[k]:.1f}" for k in NODE_MODULES if k in cpu) + \
+        f" (sum {sum(cpu.values()):.1f})"
 
 
 def bench_graph(sim_s: float, rows: list, tmp: Path) -> None:
-    log, out = run_sh(["--duration", str(sim_s)], tmp)
+    log, out, cpu = run_sh(["--duration", str(sim_s)], tmp)
     m = re.search(r"loop sim/wall ([0-9.]+)", log)
     rows.append((f"lockstep walking graph (run.sh, {sim_s:g} s)", float(m.group(1)) if m else float("nan"),
                  float("nan"), "real-time factor of the loop from the first sample; "
-                 + ("no fall" if "no fall" in out else "FELL or failed: see run.sh output")))
+                 + ("no fall" if "no fall" in out else "FELL or failed: see run.sh output") + "; " + cpu_note(cpu)))
 
 
 def bench_realtime(sim_s: float, rows: list, tmp: Path) -> None:
-    log, out = run_sh(["--realtime", "--fast-streams", "--duration", str(sim_s)], tmp)
+    log, out, cpu = run_sh(["--realtime", "--fast-streams", "--duration", str(sim_s)], tmp)
     m = re.search(r"deadline misses (\d+)", log)
     rtf = re.search(r"loop sim/wall ([0-9.]+)", log)
     cycles = int(round(sim_s / 0.005))
     fell = "no fall" not in out
     rows.append((f"realtime graph x1, all 0.5 ms streams, {sim_s:g} s", float(rtf.group(1)) if rtf else float("nan"),
                  float("nan"), f"deadline misses {m.group(1) if m else '?'} of {cycles} cycles; "
-                 + ("FELL (see bag_report)" if fell else "no fall")))
+                 + ("FELL (see bag_report)" if fell else "no fall") + "; " + cpu_note(cpu)))
 
 
 def main(argv=None) -> int:

@@ -142,3 +142,72 @@ def test_marker_bytes_are_the_wire_form_of_the_marker_array():
         t_s = 0.02 * i + 0.005
         assert markers_to_cdr(shapes, t_s) == wire(marker_array(shapes, tc.time_msg(t_s))), i
     assert len(layouts) < 24             # templates were reused
+
+
+def test_references_from_cdr_equals_references_from_msg_or_hands_back_the_message():
+    """The bridge's raw /gait/reference path: the plain layout decoded from the bytes gives what
+    references_from_msg gives (every field bit for bit); anything else comes back as the message."""
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from nao_gait_nodes.gaits.gait_api import Reference
+    from nao_gait_nodes.nodes.plan_cdr import references_to_cdr
+    rng = np.random.default_rng(21)
+    for i in range(30):
+        a = lambda n, s=0.05: s * rng.normal(size=n)                          # noqa: E731
+        ref = Reference(t_s=1.0 + 0.005 * i, com=a(3) + [0, 0, 0.3], com_vel=a(3), zmp=a(2), l_sole=a(4),
+                        r_sole=a(4), support=float(rng.choice([-1.0, 0.0, 1.0])), torso_pitch=float(a(1)[0]),
+                        extra={"dcm": a(2)} if i % 2 else {}, ankle_offset=a(2) if i % 3 else np.array([np.nan, np.nan]),
+                        flight=bool(i % 4 == 0))
+        data = references_to_cdr([ref], ref.t_s)
+        stamped, fast = tc.references_from_cdr(data)
+        slow = tc.references_from_msg(deserialize_message(data, MultiDOFJointTrajectory))
+        assert fast is not None and len(fast) == len(slow) == 1
+        assert (stamped.header.stamp.sec, stamped.header.stamp.nanosec) == divmod(round(ref.t_s * 1e9), 10**9)
+        f, s = fast[0], slow[0]
+        for name in ("t_s", "com", "com_vel", "zmp", "l_sole", "r_sole", "support", "torso_pitch", "ankle_offset",
+                     "flight"):
+            x, y = np.asarray(getattr(f, name)), np.asarray(getattr(s, name))
+            assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), (i, name)
+        assert np.asarray(f.extra["dcm"]).tobytes() == np.asarray(s.extra["dcm"]).tobytes()
+    bad = Reference(t_s=1.0, com=np.array([np.nan, 0, 0.3]), com_vel=np.zeros(3), zmp=np.zeros(2),
+                    l_sole=np.zeros(4), r_sole=np.zeros(4), support=0.0)         # NaN CoM: rejected
+    msg, refs = tc.references_from_cdr(references_to_cdr([bad], 1.0))
+    assert refs is None and isinstance(msg, MultiDOFJointTrajectory)
+    import pytest
+    with pytest.raises(ValueError):
+        tc.references_from_msg(msg)
+
+
+def test_stabilizer_state_from_cdr_equals_the_message_path_or_declines():
+    """The state manager's raw /stabilizer/state path: the bridge's bytes decode to what
+    stabilizer_state_from_msg gives; what it rejects (NaN, beyond a limit) or another layout
+    (a rotation, another frame name) is declined for the ordinary path."""
+    import pytest
+    from rclpy.serialization import deserialize_message, serialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from nao_gait_nodes.nodes.plan_cdr import NotPlain, stabilizer_state_from_cdr, stabilizer_state_to_cdr
+    rng = np.random.default_rng(4)
+    for i in range(40):
+        state = {k: 0.01 * rng.normal(size=2) for k in ("dc", "dcv", "virt_acc")}
+        data = stabilizer_state_to_cdr(state, 0.005 * i)
+        stamped, fast = stabilizer_state_from_cdr(data)
+        msg = deserialize_message(data, MultiDOFJointTrajectory)
+        slow = tc.stabilizer_state_from_msg(msg)
+        assert (stamped.header.stamp.sec, stamped.header.stamp.nanosec) == (msg.header.stamp.sec,
+                                                                            msg.header.stamp.nanosec)
+        assert all(fast[k].tobytes() == slow[k].tobytes() for k in slow)
+    for key, j, v in (("dc", 0, np.nan), ("dcv", 1, np.inf), ("virt_acc", 0, 1e9), ("dc", 1, 1e6)):
+        state = {k: np.zeros(2) for k in ("dc", "dcv", "virt_acc")}
+        state[key][j] = v
+        data = stabilizer_state_to_cdr(state, 1.0)
+        with pytest.raises(ValueError):
+            tc.stabilizer_state_from_msg(deserialize_message(data, MultiDOFJointTrajectory))
+        with pytest.raises(NotPlain):
+            stabilizer_state_from_cdr(data)
+    other = tc.stabilizer_state_to_msg({k: np.zeros(2) for k in ("dc", "dcv", "virt_acc")}, 1.0)
+    other.points[0].transforms[0].rotation.z = 0.5                       # valid, not the bridge's layout
+    with pytest.raises(NotPlain):
+        stabilizer_state_from_cdr(wire(other))
+    tc.stabilizer_state_from_msg(other)
+    with pytest.raises(NotPlain):
+        stabilizer_state_from_cdr(serialize_message(other)[:-8])

@@ -47,7 +47,9 @@ def controller_codec(controller):
     A plugin class may name it in ``MESSAGE_CODEC`` (``'package.module'``); the module gives
     ``controller_state_to_msg(controller, t_s)`` (the 5 ms ``/stabilizer/state``) and
     ``references_from_msg(msg)`` (``/gait/reference`` -> the controller's references), and may
-    give ``controller_state_to_cdr(controller, t_s)``, the same message's wire bytes. The
+    give ``controller_state_to_cdr(controller, t_s)``, the same message's wire bytes, and
+    ``references_from_cdr(data)`` (``(stamped, refs)`` from the bytes, or ``(msg, None)`` for the
+    ordinary path). The
     plugin names it, like the plugin itself is named by a parameter, so this package imports
     no package above it (DESIGN §5).
     """

@@ -149,8 +149,13 @@ class BridgeNode(Node):
         self._wait_topic = "/" + p["lockstep_wait_topic"].lstrip("/") if p["lockstep_wait_topic"] else ""
         ref_topics = {"/gait/reference"} | ({self._wait_topic} if self._wait_topic else set())
         self._tier_sub = None
+        # /gait/reference as bytes where the codec decodes them (no message objects per 5 ms)
+        raw_refs = self._codec is not None and hasattr(self._codec, "references_from_cdr")
         for name in sorted(ref_topics):
-            sub = contract_subscription(self, name, lambda m, n=name: self._on_tier_answer(n, m))
+            if name == "/gait/reference" and raw_refs:
+                sub = contract_subscription(self, name, self._on_reference_bytes, raw=True)
+            else:
+                sub = contract_subscription(self, name, lambda m, n=name: self._on_tier_answer(n, m))
             if name == self._wait_topic:
                 self._tier_sub = sub
         self.create_service(Trigger, "sim/reset", self._srv_reset)     # contract.SERVICES: relative
@@ -413,10 +418,21 @@ class BridgeNode(Node):
         except ValueError as e:
             self.core.reject("push", str(e), getattr(e, "kind", "bad_push"))
 
-    def _on_tier_answer(self, topic: str, msg) -> None:
+    def _on_reference_bytes(self, data: bytes) -> None:
+        """/gait/reference as serialized bytes: the codec decodes the plain layout (its checks
+        are those of ``references_from_msg``) or hands back the message for the ordinary path."""
+        try:
+            msg, refs = self._codec.references_from_cdr(data)
+        except Exception as e:      # noqa: BLE001 - bytes that are no message of the type at all
+            self.core.reject("reference", f"/gait/reference: undecodable ({type(e).__name__}: {e})", "undecodable")
+            return
+        self._on_tier_answer("/gait/reference", msg, refs)
+
+    def _on_tier_answer(self, topic: str, msg, decoded_refs=None) -> None:
         """A tier's answer: stamped at most ``stamp_window_s`` before the current cycle and never
         after it (a tier answers samples it was sent), and for /gait/reference a valid trajectory
-        whose sample times lie in the same window; only a valid answer releases a lockstep cycle."""
+        whose sample times lie in the same window; only a valid answer releases a lockstep cycle.
+        ``decoded_refs``: the references already decoded and checked from the bytes."""
         kind = "reference" if topic == "/gait/reference" else "lockstep_answer"
         window = float(self.limits["stamp_window_s"])
         now_ns = self.core.step_index * self._dt_ns
@@ -433,7 +449,7 @@ class BridgeNode(Node):
                     # the message only answers the lockstep cycle
                     check_trajectory(msg, contract.PLAN_FRAMES, self.limits, allow_nan=True)
                 else:
-                    refs = self._codec.references_from_msg(msg)
+                    refs = decoded_refs if decoded_refs is not None else self._codec.references_from_msg(msg)
                     for r in refs:
                         check_stamp_window(int(round(r.t_s * 1e9)), ns, window, "reference sample time")
         except ValueError as e:

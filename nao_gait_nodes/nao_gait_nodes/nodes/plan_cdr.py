@@ -226,15 +226,50 @@ _ONE_POINT: Dict[str, MarkedTemplate] = {}
 def stabilizer_state_to_cdr(state: dict, t_s: float) -> bytes:
     """The wire bytes of ``trajectory_codec.stabilizer_state_to_msg(state, t_s)`` (the bridge's
     5 ms ``/stabilizer/state``)."""
+    t = _state_template()
+    dc, dcv, acc = state["dc"], state["dcv"], state["virt_acc"]
+    st = tc.time_msg(t_s)
+    return t.bytes((float(dc[0]), float(dc[1]), 0.0, float(dcv[0]), float(dcv[1]), 0.0, 0.0, 0.0,
+                    float(acc[0]), float(acc[1])), ((st.sec, st.nanosec),))
+
+
+def _state_template() -> MarkedTemplate:
     t = _ONE_POINT.get("state")
     if t is None:
         z = np.zeros(2)
         t = _ONE_POINT["state"] = _one_point_template(tc.stabilizer_state_to_msg(
             {"dc": z, "dcv": z, "virt_acc": z}, 0.0))
-    dc, dcv, acc = state["dc"], state["dcv"], state["virt_acc"]
-    st = tc.time_msg(t_s)
-    return t.bytes((float(dc[0]), float(dc[1]), 0.0, float(dcv[0]), float(dcv[1]), 0.0, 0.0, 0.0,
-                    float(acc[0]), float(acc[1])), ((st.sec, st.nanosec),))
+        fixed = np.ones(len(t.buf), dtype=bool)          # the bytes every such message shares
+        for w in t.index.tolist():
+            fixed[4 + 8 * w:12 + 8 * w] = False
+        for off in t.time_off:
+            fixed[off:off + 8] = False
+        t.fixed = fixed
+        t.fixed_bytes = np.frombuffer(bytes(t.buf), dtype=np.uint8)[fixed].copy()
+    return t
+
+
+def stabilizer_state_from_cdr(data: bytes):
+    """(StampOnly, state) from the wire bytes of a ``/stabilizer/state`` message in the exact
+    layout :func:`stabilizer_state_to_cdr` writes (frame names, the constant rotation and zero
+    components byte for byte), with the checks of ``trajectory_codec.stabilizer_state_from_msg``
+    (finite, within the position / velocity / acceleration limits); :class:`NotPlain` for anything
+    else, which the caller decodes the ordinary way (that also gives the reason)."""
+    t = _state_template()
+    if len(data) != len(t.buf):
+        raise NotPlain("length")
+    if not np.array_equal(np.frombuffer(data, dtype=np.uint8)[t.fixed], t.fixed_bytes):
+        raise NotPlain("layout")
+    v = np.frombuffer(data, dtype="<f8", offset=4, count=(len(data) - 4) // 8)[t.index]
+    lim = tc.LIMITS
+    bounds = np.array([lim["position_abs_max_m"]] * 3 + [lim["velocity_abs_max"]] * 5
+                      + [lim["acceleration_abs_max"]] * 2, dtype=float)
+    if not np.all(np.abs(v) <= bounds):                  # NaN / inf fail too
+        raise NotPlain("a check failed")
+    sec, nsec = struct.unpack_from("<iI", data, t.time_off[0])
+    if sec < 0 or nsec >= 1_000_000_000:
+        raise NotPlain("stamp")
+    return StampOnly(sec, nsec), {"dc": v[0:2].copy(), "dcv": v[3:5].copy(), "virt_acc": v[8:10].copy()}
 
 
 def predicted_to_cdr(pred: dict) -> bytes:
@@ -293,6 +328,28 @@ def plan_from_cdr(data: bytes):
     """(StampOnly, Plan) from the wire bytes of a ``/gait/plan`` message, with the checks of
     ``trajectory_codec.plan_from_msg`` (the same validation functions on the same float64 values);
     raises :class:`NotPlain` for anything else (another layout, accelerations, a failed check)."""
+    stamp, (t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight) = _fields_from_cdr(data)
+    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
+                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
+                       flight=flight if np.any(flight != 0) else None)
+
+
+def references_from_cdr(data: bytes):
+    """(StampOnly, [Reference]) from the wire bytes of a ``/gait/reference`` message: what
+    ``trajectory_codec.references_from_msg`` gives for it (the same checks and values, see
+    :func:`plan_from_cdr`); raises :class:`NotPlain` where the bytes are not a clean plain layout."""
+    from nao_gait_nodes.gaits.gait_api import Reference
+    stamp, (t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle, flight) = _fields_from_cdr(data)
+    ankle = np.nan_to_num(ankle, nan=0.0)
+    return stamp, [Reference(t_s=float(t[i]), com=com[i], com_vel=com_vel[i], zmp=zmp[i], l_sole=l[i],
+                             r_sole=r[i], support=float(sup[i]), torso_pitch=float(pitch[i]),
+                             extra={"dcm": dcm[i]}, ankle_offset=ankle[i], flight=bool(flight[i] > 0.5))
+                   for i in range(len(t))]
+
+
+def _fields_from_cdr(data: bytes):
+    """(StampOnly, the arrays of ``trajectory_codec._fields``) from the wire bytes of a message in
+    the plain plan layout, checked as ``_fields`` checks them; :class:`NotPlain` otherwise."""
     from nao_sim_bridge.validation import _check_block, check_plan_arrays, check_support
     global _NAMES_CDR
     if _NAMES_CDR is None:
@@ -368,6 +425,4 @@ def plan_from_cdr(data: bytes):
     horizon = float(lim["trajectory_horizon_max_s"])
     if abs(t[0] - t_stamp) > horizon or abs(t[-1] - t_stamp) > horizon:
         raise NotPlain("stamp window")
-    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
-                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
-                       flight=flight if np.any(flight != 0) else None)
+    return stamp, (t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight)

@@ -26,7 +26,8 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from nao_gait_nodes.nodes import trajectory_codec as tc
-from nao_gait_nodes.nodes.plan_cdr import NotPlain, plan_from_cdr, predicted_to_cdr, references_to_cdr
+from nao_gait_nodes.nodes.plan_cdr import (NotPlain, plan_from_cdr, predicted_to_cdr, references_to_cdr,
+                                           stabilizer_state_from_cdr)
 from nao_gait_nodes.nodes.node_util import TierDiagnostics, declare_from_yaml, optional_yaml, follow_reset, run_node, step_index
 from nao_gait_nodes.control.tiers import StateManagerTier
 
@@ -63,7 +64,8 @@ class StateManagerNode(Node):
         # listen before announcing the answer topic: the bridge starts once it sees a publisher
         # the plan as bytes: plan_cdr decodes the plain layout without building message objects
         contract_subscription(self, "/gait/plan", self._on_plan, raw=True)
-        contract_subscription(self, "/stabilizer/state", self._on_tick)
+        # the tick as bytes too: the bridge's layout is decoded without message objects
+        contract_subscription(self, "/stabilizer/state", self._on_tick, raw=True)
         contract_subscription(self, "/events", lambda m: follow_reset(self, m, "state manager"))
         self.diag = TierDiagnostics(self, contract_publisher(self, "/diagnostics"),
                                     "state_manager (5 ms tier)", p["dt_s"], contract_publisher(self, "/events"))
@@ -123,10 +125,15 @@ class StateManagerNode(Node):
             return
         self._process()
 
-    def _on_tick(self, msg) -> None:
+    def _on_tick(self, data: bytes) -> None:
         try:
+            try:      # the bridge's exact layout, checked as stabilizer_state_from_msg checks it
+                msg, state = stabilizer_state_from_cdr(data)
+            except NotPlain:   # anything else: the message objects, which also give the reason
+                msg, state = deserialize_message(data, MultiDOFJointTrajectory), None
             k = step_index(msg, self.dt_ns, self.last_k, self._windows["/stabilizer/state"])
-            state = tc.stabilizer_state_from_msg(msg)
+            if state is None:
+                state = tc.stabilizer_state_from_msg(msg)
         except ValueError as e:
             self.diag.reject("/stabilizer/state", e)
             return

@@ -176,6 +176,19 @@ def references_to_msg(refs: List[Reference], answered_t_s: float) -> MultiDOFJoi
     return msg
 
 
+def references_from_cdr(data: bytes):
+    """The bridge's raw ``/gait/reference`` path: ``(stamped, refs)`` where the bytes are the
+    plain layout, decoded and checked as :func:`references_from_msg` checks it
+    (``plan_cdr.references_from_cdr``; ``stamped`` has only ``header.stamp``), else
+    ``(msg, None)``: the deserialized message, for the ordinary path (its checks give the reason)."""
+    from nao_gait_nodes.nodes.plan_cdr import NotPlain, references_from_cdr as fast  # plan_cdr imports this module
+    try:
+        return fast(data)
+    except NotPlain:
+        from rclpy.serialization import deserialize_message
+        return deserialize_message(data, MultiDOFJointTrajectory), None
+
+
 def references_from_msg(msg) -> List[Reference]:
     t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle, flight = _fields(msg)
     ankle = np.nan_to_num(ankle, nan=0.0)
