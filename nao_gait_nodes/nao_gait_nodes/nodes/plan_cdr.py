@@ -113,19 +113,35 @@ _Q0 = _quat(0.0, 0.0)
 def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
     """The wire bytes of ``trajectory_codec.plan_to_msg(plan, answered_t_s)``."""
     n = len(plan.t_s)
-    t = _TEMPLATES.get(n)
-    if t is None:
-        t = _TEMPLATES[n] = _Template(n)
     com_vel = plan.com_vel if plan.com_vel is not None else np.full((n, 3), np.nan)
     zmp_ref = plan.zmp_ref if plan.zmp_ref is not None else np.full((n, 2), np.nan)
     ankle = plan.ankle_offset if plan.ankle_offset is not None else np.full((n, 2), np.nan)
     flight = plan.flight if plan.flight is not None else np.zeros(n)
+    return _points_to_cdr(n, answered_t_s, plan.t_s.tolist(), plan.com.tolist(), com_vel.tolist(),
+                          plan.zmp.tolist(), zmp_ref.tolist(), plan.dcm.tolist(), plan.l_sole.tolist(),
+                          plan.r_sole.tolist(), plan.support.tolist(), plan.torso_pitch.tolist(),
+                          ankle.tolist(), flight.tolist())
+
+
+def references_to_cdr(refs, answered_t_s: float) -> bytes:
+    """The wire bytes of ``trajectory_codec.references_to_msg(refs, answered_t_s)`` (the state
+    manager's 5 ms ``/gait/reference``: the plan layout, one point per reference)."""
+    nan2 = tc._NAN2
+    return _points_to_cdr(len(refs), answered_t_s, [r.t_s for r in refs], [r.com for r in refs],
+                          [r.com_vel for r in refs], [r.zmp for r in refs], [nan2] * len(refs),
+                          [r.extra.get("dcm", nan2) for r in refs], [r.l_sole for r in refs],
+                          [r.r_sole for r in refs], [r.support for r in refs], [r.torso_pitch for r in refs],
+                          [r.ankle_offset for r in refs], [float(r.flight) for r in refs])
+
+
+def _points_to_cdr(n, answered_t_s, ts, com, cv, zmp, zr, dcm, ls, rs, sup, pitch, an, fl) -> bytes:
+    """Per point i the arguments of ``trajectory_codec._point`` (sequences indexable by i, numbers
+    as Python or NumPy floats: the same float64 either way) -> the message's wire bytes."""
+    t = _TEMPLATES.get(n)
+    if t is None:
+        t = _TEMPLATES[n] = _Template(n)
     V = t.values
     V[:] = 0.0
-    ts = plan.t_s.tolist()
-    com, zmp, dcm = plan.com.tolist(), plan.zmp.tolist(), plan.dcm.tolist()
-    ls, rs, sup, pitch = plan.l_sole.tolist(), plan.r_sole.tolist(), plan.support.tolist(), plan.torso_pitch.tolist()
-    cv, zr, an, fl = com_vel.tolist(), zmp_ref.tolist(), ankle.tolist(), flight.tolist()
     buf = t.buf
     for i in range(n):
         row = V[i]
@@ -140,7 +156,7 @@ def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
         row[:_NF * 7] = [x for tf in tfs for x in tf]
         o = _NF * 7
         c = o + 6 * _I["com"]
-        row[c:c + 3] = cv[i]
+        row[c:c + 3] = cv[i][:3]
         ph = o + 6 * _I["phase"]
         row[ph:ph + 5] = (pitch[i], ts[i], fl[i], an[i][0], an[i][1])
         d = tc._duration(ts[i] - answered_t_s)
@@ -149,6 +165,126 @@ def plan_to_cdr(plan: Plan, answered_t_s: float) -> bytes:
     struct.pack_into("<iI", buf, t.stamp_off, st.sec, st.nanosec)
     t.f64[t.index] = V.ravel()
     return bytes(buf)
+
+
+# ------------------------------------------------- other fixed layouts (issue 11, p11r)
+class MarkedTemplate:
+    """The wire bytes of one message layout in which only some float64 fields and time stamps
+    change: ``msg`` is a real message (every other field final: names, frame ids, constants such
+    as a rotation's -0.0), ``fields`` the (object, attribute) pairs of its changing float64
+    fields, ``times`` its changing builtin_interfaces Time / Duration objects. As
+    :class:`_Template`: each changing field gets a distinct marker, rclpy serializes the message
+    once, the markers' positions are the offsets; :meth:`bytes` writes new values there."""
+
+    def __init__(self, msg, fields, times=()):
+        for k, (obj, attr) in enumerate(fields):
+            setattr(obj, attr, _marker(k))
+        for j, tm in enumerate(times):
+            tm.sec, tm.nanosec = 0x1A000000 + j, 0x0E000000 + j
+        blob = serialize_message(msg)
+        if blob[:2] != b"\x00\x01":
+            raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
+        words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
+        where: Dict[int, int] = {}
+        for j, w in enumerate(words.tolist()):
+            where.setdefault(w, j)
+        bits = [struct.unpack("<Q", struct.pack("<d", _marker(k)))[0] for k in range(len(fields))]
+        if any(b not in where for b in bits):
+            raise ValueError("plan_cdr: a float64 field of the layout was not found")
+        self.index = np.array([where[b] for b in bits], dtype=np.intp)
+        self.time_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + j, 0x0E000000 + j))
+                         for j in range(len(times))]
+        buf = bytearray(blob)
+        mask = _data_bytes(msg)
+        buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
+        for i, used in enumerate(mask):
+            if not used:
+                buf[4 + i] = 0
+        del buf[4 + len(mask):]
+        self.buf = buf
+        self.f64 = np.frombuffer(self.buf, dtype="<f8", offset=4, count=(len(self.buf) - 4) // 8)
+
+    def bytes(self, values, times=()) -> bytes:
+        """``values``: the float64 fields in ``fields`` order; ``times``: (sec, nanosec) pairs."""
+        self.f64[self.index] = values
+        for off, (sec, nsec) in zip(self.time_off, times):
+            struct.pack_into("<iI", self.buf, off, sec, nsec)
+        return bytes(self.buf)
+
+
+def _one_point_template(msg):
+    p = msg.points[0]
+    fields = [(p.transforms[0].translation, a) for a in "xyz"]
+    fields += [(p.velocities[0].linear, a) for a in "xyz"] + [(p.velocities[0].angular, a) for a in "xy"]
+    fields += [(p.accelerations[0].linear, a) for a in "xy"]
+    return MarkedTemplate(msg, fields, [msg.header.stamp])
+
+
+_ONE_POINT: Dict[str, MarkedTemplate] = {}
+
+
+def stabilizer_state_to_cdr(state: dict, t_s: float) -> bytes:
+    """The wire bytes of ``trajectory_codec.stabilizer_state_to_msg(state, t_s)`` (the bridge's
+    5 ms ``/stabilizer/state``)."""
+    t = _state_template()
+    dc, dcv, acc = state["dc"], state["dcv"], state["virt_acc"]
+    st = tc.time_msg(t_s)
+    return t.bytes((float(dc[0]), float(dc[1]), 0.0, float(dcv[0]), float(dcv[1]), 0.0, 0.0, 0.0,
+                    float(acc[0]), float(acc[1])), ((st.sec, st.nanosec),))
+
+
+def _state_template() -> MarkedTemplate:
+    t = _ONE_POINT.get("state")
+    if t is None:
+        z = np.zeros(2)
+        t = _ONE_POINT["state"] = _one_point_template(tc.stabilizer_state_to_msg(
+            {"dc": z, "dcv": z, "virt_acc": z}, 0.0))
+        fixed = np.ones(len(t.buf), dtype=bool)          # the bytes every such message shares
+        for w in t.index.tolist():
+            fixed[4 + 8 * w:12 + 8 * w] = False
+        for off in t.time_off:
+            fixed[off:off + 8] = False
+        t.fixed = fixed
+        t.fixed_bytes = np.frombuffer(bytes(t.buf), dtype=np.uint8)[fixed].copy()
+    return t
+
+
+def stabilizer_state_from_cdr(data: bytes):
+    """(StampOnly, state) from the wire bytes of a ``/stabilizer/state`` message in the exact
+    layout :func:`stabilizer_state_to_cdr` writes (frame names, the constant rotation and zero
+    components byte for byte), with the checks of ``trajectory_codec.stabilizer_state_from_msg``
+    (finite, within the position / velocity / acceleration limits); :class:`NotPlain` for anything
+    else, which the caller decodes the ordinary way (that also gives the reason)."""
+    t = _state_template()
+    if len(data) != len(t.buf):
+        raise NotPlain("length")
+    if not np.array_equal(np.frombuffer(data, dtype=np.uint8)[t.fixed], t.fixed_bytes):
+        raise NotPlain("layout")
+    v = np.frombuffer(data, dtype="<f8", offset=4, count=(len(data) - 4) // 8)[t.index]
+    lim = tc.LIMITS
+    bounds = np.array([lim["position_abs_max_m"]] * 3 + [lim["velocity_abs_max"]] * 5
+                      + [lim["acceleration_abs_max"]] * 2, dtype=float)
+    if not np.all(np.abs(v) <= bounds):                  # NaN / inf fail too
+        raise NotPlain("a check failed")
+    sec, nsec = struct.unpack_from("<iI", data, t.time_off[0])
+    if sec < 0 or nsec >= 1_000_000_000:
+        raise NotPlain("stamp")
+    return StampOnly(sec, nsec), {"dc": v[0:2].copy(), "dcv": v[3:5].copy(), "virt_acc": v[8:10].copy()}
+
+
+def predicted_to_cdr(pred: dict) -> bytes:
+    """The wire bytes of ``trajectory_codec.predicted_to_msg(pred)`` (the state manager's
+    ``/gait/predicted_state``)."""
+    t = _ONE_POINT.get("pred")
+    if t is None:
+        z = np.zeros(3)
+        t = _ONE_POINT["pred"] = _one_point_template(tc.predicted_to_msg(
+            {"t_s": 0.0, "com": z, "com_vel": z, "virt_acc": z, "virt_dt_s": 0.0}))
+    c, v, a = pred["com"], pred["com_vel"], pred["virt_acc"]
+    st = tc.time_msg(pred["t_s"])
+    return t.bytes((float(c[0]), float(c[1]), float(c[2]), float(v[0]), float(v[1]), float(v[2]),
+                    float(pred["t_s"]), float(pred.get("virt_dt_s", 0.0)), float(a[0]), float(a[1])),
+                   ((st.sec, st.nanosec),))
 
 
 # ---------------------------------------------------------------- decoding (the state manager)
@@ -192,6 +328,28 @@ def plan_from_cdr(data: bytes):
     """(StampOnly, Plan) from the wire bytes of a ``/gait/plan`` message, with the checks of
     ``trajectory_codec.plan_from_msg`` (the same validation functions on the same float64 values);
     raises :class:`NotPlain` for anything else (another layout, accelerations, a failed check)."""
+    stamp, (t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight) = _fields_from_cdr(data)
+    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
+                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
+                       flight=flight if np.any(flight != 0) else None)
+
+
+def references_from_cdr(data: bytes):
+    """(StampOnly, [Reference]) from the wire bytes of a ``/gait/reference`` message: what
+    ``trajectory_codec.references_from_msg`` gives for it (the same checks and values, see
+    :func:`plan_from_cdr`); raises :class:`NotPlain` where the bytes are not a clean plain layout."""
+    from nao_gait_nodes.gaits.gait_api import Reference
+    stamp, (t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle, flight) = _fields_from_cdr(data)
+    ankle = np.nan_to_num(ankle, nan=0.0)
+    return stamp, [Reference(t_s=float(t[i]), com=com[i], com_vel=com_vel[i], zmp=zmp[i], l_sole=l[i],
+                             r_sole=r[i], support=float(sup[i]), torso_pitch=float(pitch[i]),
+                             extra={"dcm": dcm[i]}, ankle_offset=ankle[i], flight=bool(flight[i] > 0.5))
+                   for i in range(len(t))]
+
+
+def _fields_from_cdr(data: bytes):
+    """(StampOnly, the arrays of ``trajectory_codec._fields``) from the wire bytes of a message in
+    the plain plan layout, checked as ``_fields`` checks them; :class:`NotPlain` otherwise."""
     from nao_sim_bridge.validation import _check_block, check_plan_arrays, check_support
     global _NAMES_CDR
     if _NAMES_CDR is None:
@@ -267,6 +425,4 @@ def plan_from_cdr(data: bytes):
     horizon = float(lim["trajectory_horizon_max_s"])
     if abs(t[0] - t_stamp) > horizon or abs(t[-1] - t_stamp) > horizon:
         raise NotPlain("stamp window")
-    return stamp, Plan(t_s=t, com=com, zmp=zmp, dcm=dcm, l_sole=l, r_sole=r, support=sup, torso_pitch=pitch,
-                       com_vel=tc._or_none(com_vel), zmp_ref=tc._or_none(zmp_ref), ankle_offset=tc._or_none(ankle),
-                       flight=flight if np.any(flight != 0) else None)
+    return stamp, (t, com, com_vel, zmp, zmp_ref, dcm, l, r, sup, pitch, ankle, flight)

@@ -176,6 +176,19 @@ def references_to_msg(refs: List[Reference], answered_t_s: float) -> MultiDOFJoi
     return msg
 
 
+def references_from_cdr(data: bytes):
+    """The bridge's raw ``/gait/reference`` path: ``(stamped, refs)`` where the bytes are the
+    plain layout, decoded and checked as :func:`references_from_msg` checks it
+    (``plan_cdr.references_from_cdr``; ``stamped`` has only ``header.stamp``), else
+    ``(msg, None)``: the deserialized message, for the ordinary path (its checks give the reason)."""
+    from nao_gait_nodes.nodes.plan_cdr import NotPlain, references_from_cdr as fast  # plan_cdr imports this module
+    try:
+        return fast(data)
+    except NotPlain:
+        from rclpy.serialization import deserialize_message
+        return deserialize_message(data, MultiDOFJointTrajectory), None
+
+
 def references_from_msg(msg) -> List[Reference]:
     t, com, com_vel, zmp, _, dcm, l, r, sup, pitch, ankle, flight = _fields(msg)
     ankle = np.nan_to_num(ankle, nan=0.0)
@@ -205,6 +218,13 @@ def controller_state_to_msg(controller, t_s: float) -> MultiDOFJointTrajectory:
     """The bridge's 5 ms ``/stabilizer/state`` of a controller plugin (see
     ``nao_sim_bridge.bridge_core.controller_codec``): :func:`stabilizer_state` encoded."""
     return stabilizer_state_to_msg(stabilizer_state(controller), t_s)
+
+
+def controller_state_to_cdr(controller, t_s: float) -> bytes:
+    """The wire bytes of :func:`controller_state_to_msg` written without building the message
+    (``plan_cdr.stabilizer_state_to_cdr``; the bridge publishes them every 5 ms)."""
+    from nao_gait_nodes.nodes.plan_cdr import stabilizer_state_to_cdr   # plan_cdr imports this module
+    return stabilizer_state_to_cdr(stabilizer_state(controller), t_s)
 
 
 def stabilizer_state_from_msg(msg) -> dict:
