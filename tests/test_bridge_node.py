@@ -210,7 +210,9 @@ def test_bad_parameters_of_issue_12_are_clear_errors(ros_domain):
                          ({"duration_s": ".nan"}, "duration_s"),
                          ({"lockstep_timeout_s": "-1.0"}, "lockstep_timeout_s"),
                          ({"lockstep_max_timeouts": 0}, "lockstep_max_timeouts"),
-                         ({"lockstep_wait_topic": "/cmd_vel"}, "has no header")):
+                         ({"lockstep_wait_topic": "/cmd_vel"}, "has no header"),
+                         ({"push_at_s": 0.5, "push_point_m": "0.1,x,0.2"}, "push_point_m must be ''"),
+                         ({"push_at_s": 0.5, "push_point_m": "'0.1,0.2'"}, "push_point_m must be ''")):
         r = subprocess.run(bridge_args(**params), capture_output=True, text=True, timeout=60)
         assert r.returncode == 2 and text in r.stderr, (params, r.returncode, r.stderr[-500:])
 

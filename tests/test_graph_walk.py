@@ -26,6 +26,8 @@ def start_walk_graph(procs, log_dir, gait: str, command, duration_s: float, push
         args += ["-p", f"push_at_s:={float(push['t_s'])!r}", "-p", f"push_body:={push['body']}",
                  "-p", f"push_force_N:={float_list(push['force_N'])}",
                  "-p", f"push_duration_s:={float(push['duration_s'])!r}"]
+        if push.get("point_m") is not None:
+            args += ["-p", "push_point_m:=" + ",".join(repr(float(v)) for v in push["point_m"])]
     return procs.start(args, stdout=log_file(log_dir, "bridge"))
 
 
@@ -54,10 +56,13 @@ def graph_com(procs, log_dir, gait, command, duration_s, push=None) -> dict:
         probe.close()
 
 
-@pytest.mark.parametrize("gait", ["zmp_preview", "lipm3d", "walk2014"])
-def test_lockstep_graph_equals_batch_bit_for_bit(gait, ros_domain, procs, tmp_path):
+# the push acts at the torso's CoM (walk2014) or at a point of the torso (the Section VI
+# experiments push at the hip / shoulder): the bridge's push_point_m = the batch scenario's point_m
+@pytest.mark.parametrize("gait, point_m", [("zmp_preview", [0.01, -0.02, 0.12]), ("lipm3d", [0.0, 0.05, -0.04]),
+                                           ("walk2014", None)])
+def test_lockstep_graph_equals_batch_bit_for_bit(gait, point_m, ros_domain, procs, tmp_path):
     command, duration = (0.1, 0.0, 0.0), 1.0
-    push = {"t_s": 0.6, "body": "torso", "force_N": [3.0, 1.0, 0.0], "duration_s": 0.1}
+    push = {"t_s": 0.6, "body": "torso", "force_N": [3.0, 1.0, 0.0], "duration_s": 0.1, "point_m": point_m}
     g = graph_com(procs, tmp_path, gait, command, duration, push)
     assert_com_equals_batch(g, gait, command, duration, push, "graph and batch CoM")
 

@@ -183,14 +183,18 @@ class BridgeCore:
             self.sim.set_stiffness(self._stiffness)
         return v
 
-    def push(self, body: str, force_N: Sequence[float], duration_s: Optional[float] = None) -> None:
-        """Apply ``force_N`` at ``body`` for ``duration_s`` (impulse = force x duration)."""
+    def push(self, body: str, force_N: Sequence[float], duration_s: Optional[float] = None,
+             point_m: Optional[Sequence[float]] = None) -> None:
+        """Apply ``force_N`` at ``body`` for ``duration_s`` (impulse = force x duration);
+        ``point_m``: where it acts, (x, y, z) in the body's frame [m] (None = the body's CoM)."""
         dur = self.push_duration_s if duration_s is None else float(duration_s)
         force = check_push(force_N, dur, self.limits)      # finite, |F| and impulse within limits
-        self.sim.apply_push(body, force, dur)   # raises ValueError for an unknown body
-        self.events.append(Event(self.t_s, "push", {
-            "body": body, "force_N": " ".join(f"{x:.6g}" for x in force),
-            "duration_s": f"{dur:.6g}", "impulse_Ns": " ".join(f"{x*dur:.6g}" for x in force)}))
+        self.sim.apply_push(body, force, dur, point_m)   # raises ValueError for an unknown body
+        info = {"body": body, "force_N": " ".join(f"{x:.6g}" for x in force),
+                "duration_s": f"{dur:.6g}", "impulse_Ns": " ".join(f"{x*dur:.6g}" for x in force)}
+        if point_m is not None:
+            info["point_m"] = " ".join(f"{x:.6g}" for x in point_m)
+        self.events.append(Event(self.t_s, "push", info))
 
     def reject(self, topic_kind: str, reason: str, kind: Optional[str] = None) -> None:
         """Count and record a rejected command (the simulation goes on unchanged). Every one is
@@ -227,8 +231,11 @@ class BridgeCore:
             self.events.append(Event(self.t_s, "tier_resumed", {
                 "reason": "/gait/reference arrives again: walking resumes"}))
 
-    def schedule_push(self, t_s: float, body: str, force_N: Sequence[float]) -> None:
-        """Push at the physics step that starts at ``t_s`` (deterministic, unlike a /push message)."""
+    def schedule_push(self, t_s: float, body: str, force_N: Sequence[float],
+                      point_m: Optional[Sequence[float]] = None) -> None:
+        """Push at the physics step that starts at ``t_s`` (deterministic, unlike a /push message).
+        ``point_m``: where it acts, (x, y, z) in the body's frame [m] (NaoSim.apply_push); None =
+        at the body's CoM (no moment)."""
         k = round(t_s / self.sim.dt)
         if k < self.step_index:
             raise ValueError(f"scripted push at {t_s} s is in the past (t = {self.t_s} s)")
@@ -236,14 +243,18 @@ class BridgeCore:
             self.sim.model.body(body)
         except KeyError:
             raise ValueError(f"scripted push: no body {body!r} in the model") from None
-        self._scheduled_pushes.append((k, body, np.asarray(force_N, dtype=float)))
+        if point_m is not None:
+            point_m = np.asarray(point_m, dtype=float)
+            if point_m.shape != (3,) or not np.all(np.isfinite(point_m)):
+                raise ValueError(f"scripted push: point must be 3 finite numbers [m], got {point_m!r}")
+        self._scheduled_pushes.append((k, body, np.asarray(force_N, dtype=float), point_m))
 
     def step(self) -> Tuple[str, ...]:
         """One physics step; returns the rate tags due at the new time."""
         if self._scheduled_pushes:
             for item in [p for p in self._scheduled_pushes if p[0] == self.step_index]:
                 self._scheduled_pushes.remove(item)
-                self.push(item[1], item[2])
+                self.push(item[1], item[2], point_m=item[3])
         refs = self._references
         while refs and refs[0].t_s <= self.sim.t_s + 1e-9:
             self.controller.set_reference(refs.popleft())

@@ -16,6 +16,7 @@ Modes (DESIGN.md §4):
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -71,6 +72,22 @@ PARAM_RULES = {
 }
 
 
+def parse_push_point(text: str):
+    """The ``push_point_m`` parameter: "" = the push acts at the body's CoM (None), else "x,y,z" in
+    the body's frame [m] (a string, so that "at the CoM" needs no sentinel number and a point given
+    as Python's repr of floats arrives bit for bit, as the batch runner's scenario has it)."""
+    if not str(text).strip():
+        return None
+    try:
+        xyz = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        xyz = []
+    if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
+        raise ValueError(f"parameter push_point_m must be '' (the body's CoM) or 'x,y,z' in the body frame [m], "
+                         f"got {text!r}")
+    return xyz
+
+
 class TierLost(RuntimeError):
     """Lockstep cannot go on: the tier above stopped answering."""
 
@@ -110,7 +127,8 @@ class BridgeNode(Node):
                                tier_loss_s=p["tier_loss_timeout_s"] if p["mode"] == "realtime" else 0.0)
         self._dt_ns = int(round(self.sim.dt * 1e9))
         if p["push_at_s"] >= 0:
-            self.core.schedule_push(p["push_at_s"], p["push_body"], p["push_force_N"])
+            self.core.schedule_push(p["push_at_s"], p["push_body"], p["push_force_N"],
+                                    parse_push_point(p["push_point_m"]))
 
         # publishers -------------------------------------------------------
         self.pub = {}
@@ -216,6 +234,7 @@ class BridgeNode(Node):
                              f"header stamp to match the cycle with")
         if len(p["push_force_N"]) != 3:
             raise ValueError(f"parameter push_force_N needs 3 values [N], got {p['push_force_N']}")
+        parse_push_point(p["push_point_m"])      # a ValueError naming the parameter
         if p["push_at_s"] >= 0:
             try:
                 check_push(p["push_force_N"], p["push_duration_s"], self.limits)

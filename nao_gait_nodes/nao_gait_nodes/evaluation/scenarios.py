@@ -486,6 +486,8 @@ def run_graph(spec: RunSpec, cfg: dict, log_dir: Path, domain_id: int,
         bridge_args += ["-p", f"push_at_s:={float(p['t_s'])!r}", "-p", f"push_body:={p['body']}",
                         "-p", f"push_force_N:={_float_list(p['force_N'])}",
                         "-p", f"push_duration_s:={float(p['duration_s'])!r}"]
+        if p.get("point_m") is not None:      # the batch scenario's point (body frame), bit for bit
+            bridge_args += ["-p", "push_point_m:=" + ",".join(repr(float(v)) for v in p["point_m"])]
 
     from rclpy.signals import SignalHandlerOptions
     context = rclpy.Context()

@@ -39,6 +39,7 @@
                                   # step so scenario runs are deterministic (-1 = none)
     push_body: torso              # body of the scripted push
     push_force_N: [0.0, 0.0, 0.0] # force of the scripted push [N], for push_duration_s
+    push_point_m: ""              # where the scripted push acts: "x,y,z" in push_body's frame [m] ("" = its CoM)
     publish_tf: true              # publish /tf every 20 ms where tf2_msgs is installed (else the recorder derives it)
     publish_fast_streams: true    # publish the 0.5 ms copies (false: only 5 ms / 20 ms and /clock)
     clamp_out_of_range: true      # joint targets outside the range: clamp (true) or reject (false)
