@@ -45,10 +45,11 @@ def test_mode_switch_count():
 
 
 def test_timing_modification_survives_a_lateral_push_footsteps_only_does_not():
-    """Issue 9: (b) footsteps + timing beats (a) footsteps only. A 2.5 N s lateral torso push late
-    in a right single support while walking 5 cm/s (Section VI-C, Fig. 11): (a) falls, (b) does
-    not within the 3 s window (batch runs, the experiments' run_one). Measured with the defaults:
-    (a) survives 2.0 N s and falls at 2.5 N s ~1.3 s after the push; (b) survives 3.0 N s."""
+    """Issue 9: (b) footsteps + timing beats (a) footsteps only. A 2.5 N s lateral torso push at the
+    nominal lateral_late time (1.99 s) while walking 5 cm/s: (a) falls, (b) does not within the 3 s
+    window (batch runs, the experiments' run_one). The nominal time is late in (a)'s right single
+    support, but (b) shortened its first step unpushed, so there it is early in the next, left single
+    support (issue 9 part E; the experiments now push in each variant's own phase, next test)."""
     from mode_planner_node import experiments as E
     from mode_planner_node.config import load_config
     scen = "lateral_late"
@@ -64,6 +65,47 @@ def test_timing_modification_survives_a_lateral_push_footsteps_only_does_not():
     # (b) really modified the timing: some cycle after the push shortened the running step
     T = [h["T0"] for h in out["b"]["history"] if h["t_s"] > t_push]
     assert min(T) < load_config()["step_duration_s"] - 1e-6
+
+
+def test_step_starts_and_push_times_from_a_run():
+    """Issue 9 part E: the push times follow the run's own steps (experiments.step_starts_of:
+    a falling step period starts the next step, at the previous start + its last committed T0)."""
+    from mode_planner_node import experiments as E
+    from mode_planner_node.config import load_config
+    cfg = load_config()
+    H = [{"t_s": 0.30 + 0.02 * k, "period": min(3, k // 6), "T0": 0.46} for k in range(23)]     # step 1: 0.46 s
+    H += [{"t_s": 0.76 + 0.02 * k, "period": min(3, k // 4) if k < 15 else 0, "T0": 0.30} for k in range(16)]
+    assert E.step_starts_of(H) == pytest.approx([0.30, 0.76, 1.06])
+    starts = [0.30, 0.76, 1.06, 1.36, 1.66, 1.96]
+    t = E.push_times(cfg, starts)
+    r = cfg["double_support_ratio"]
+    assert t == pytest.approx({"forward_on_spot": 1.66 - metrics.PUSH_DURATION_S, "lateral_early": 1.66 + r * 0.3 + 0.01,
+                               "lateral_late": 1.96 - metrics.PUSH_DURATION_S - 0.01})
+    assert E.push_times(cfg) == pytest.approx(E.push_times(cfg, [0.3, 0.9, 1.2, 1.5, 1.8, 2.1]))
+    with pytest.raises(ValueError, match="steps 1-6"):
+        E.push_times(cfg, starts[:5])
+
+
+def test_measured_push_phase_is_the_named_right_single_support_in_every_variant():
+    """Issue 9 part E: variant (b) shortens the first, weight-shifting step unpushed (0.6 -> 0.46 s),
+    so the nominal lateral_late time falls in its next (left) support; measured_push_time puts both
+    lateral pushes into the 5th step's right single support of the variant's own run, late ending
+    before the step does (history side -1 = right support)."""
+    from mode_planner_node import experiments as E
+    from mode_planner_node.config import load_config
+    cfg = load_config()
+    side_at = lambda H, t: H[int(np.searchsorted([h["t_s"] for h in H], t, side="right")) - 1]["side"]
+    nominal = E.push_times(cfg)["lateral_late"]
+    t_late, ref = E.measured_push_time("lateral_late", "b", cfg=cfg)
+    H = ref["history"]
+    starts = E.step_starts_of(H)
+    assert starts[1] < cfg["start_delay_s"] + cfg["first_step_duration_s"] - 0.1    # (b)'s first step shortened
+    assert side_at(H, nominal) == +1                                                # the nominal time: left support
+    t_early = E.push_times(cfg, starts)["lateral_early"]
+    for tp in (t_early, t_late):
+        assert starts[4] + cfg["double_support_ratio"] * (starts[5] - starts[4]) < tp
+        assert tp + metrics.PUSH_DURATION_S < starts[5]
+        assert side_at(H, tp) == -1 and side_at(H, tp + metrics.PUSH_DURATION_S) == -1
 
 
 def test_jump_gate_keeps_mode_switching_where_walking_survives():

@@ -6,6 +6,10 @@
 2. lateral push (+y, right to left) while walking forward, early and late in a right
    single support (VI-C, Figs. 11-12);
 
+each push starts in that phase of the variant's own unpushed run by default (--push-phase measured:
+the run is the same until the push; (b) shortens its first step, so one nominal time would push
+(b) and (c) in another phase than (a));
+
 the force acts on the torso body at the paper's point by default (--push-point paper: the hip for
 the forward push, the right shoulder for the lateral ones; torso_com = the torso's CoM, every figure
 before issue 9 part D);
@@ -42,18 +46,53 @@ VARIANTS = {
 VARIANT_NAMES = {"a": "(a) footsteps", "b": "(b) + timing", "c": "(c) + mode switching"}
 
 
-def push_times(cfg: dict) -> dict:
-    """Push start times [s] from the planner's nominal step timeline (config): the first step
-    starts at start_delay and lasts first_step_duration, the others step_duration."""
-    t1 = float(cfg["start_delay_s"]) + float(cfg["first_step_duration_s"])
-    T = float(cfg["step_duration_s"])
+def push_times(cfg: dict, step_starts=None) -> dict:
+    """Push start times [s] in the step phases of Section VI: the forward push ends with the 4th step,
+    the lateral ones act early (0.01 s after its double support) and late (ending 0.01 s before its
+    end) in the 5th step, a right single support (steps 1, 3, 5, ... support on the right foot).
+    ``step_starts``: the start times of the run's steps 1, 2, ... (``step_starts_of``, from the same
+    variant unpushed); None = the planner's nominal timeline (config): the first step starts at
+    start_delay and lasts first_step_duration, the others step_duration. Variant (b) already
+    shortens the first, weight-shifting step unpushed (0.6 -> 0.46 s, measured), so the nominal
+    times put its lateral late push into the next, left single support."""
+    if step_starts is None:
+        t1 = float(cfg["start_delay_s"]) + float(cfg["first_step_duration_s"])
+        T = float(cfg["step_duration_s"])
+        step_starts = [float(cfg["start_delay_s"])] + [t1 + k * T for k in range(5)]
+    if len(step_starts) < 6:
+        raise ValueError(f"push_times needs the starts of steps 1-6, got {len(step_starts)}")
+    s5, s6 = float(step_starts[4]), float(step_starts[5])     # step 5 (right support) runs [s5, s6)
     r = float(cfg["double_support_ratio"])
-    end4 = t1 + 3 * T                                  # end of the 4th step
-    # right single supports are steps 1, 3, 5, ...: step 5 runs [t1 + 3T, t1 + 4T)
-    s5 = t1 + 3 * T
-    ss0, ss1 = s5 + r * T, s5 + T
     d = metrics.PUSH_DURATION_S
-    return {"forward_on_spot": end4 - d, "lateral_early": ss0 + 0.01, "lateral_late": ss1 - d - 0.01}
+    return {"forward_on_spot": s5 - d, "lateral_early": s5 + r * (s6 - s5) + 0.01, "lateral_late": s6 - d - 0.01}
+
+
+def step_starts_of(history) -> list:
+    """Start times [s] of the steps of a mode planner run, from its history (one entry per 20 ms
+    cycle): the first entry starts step 1; a step period falling back to a lower one starts the next
+    step, which began where the previous one's last committed duration T0 ended (exact, not rounded
+    to the planner cycle)."""
+    if not history:
+        return []
+    starts, prev = [float(history[0]["t_s"])], history[0]
+    for h in history[1:]:
+        if h["period"] < prev["period"]:
+            starts.append(starts[-1] + float(prev["T0"]))
+        prev = h
+    return starts
+
+
+def measured_push_time(scenario: str, variant: str, overrides=None, stabilizer_overrides=None, cfg=None):
+    """(push start [s] in the scenario's step phase of this variant's own unpushed run, that run).
+    The pushed run is the same as the unpushed one until the push (deterministic), so the push acts
+    in the phase the experiment names whatever the timing modification did before it."""
+    cfg = cfg or load_config(overrides or {})
+    t_end = max(push_times(cfg).values()) + 0.8       # covers steps 1-6 with their durations up to step_T_max
+    ref = run_one({"scenario": scenario, "variant": variant, "command": SCENARIOS[scenario]["command"],
+                   "overrides": overrides or {}, "stabilizer_overrides": stabilizer_overrides or {}, "duration_s": t_end})
+    if ref["fallen"] is not None:
+        raise RuntimeError(f"{scenario} ({variant}) falls unpushed at {ref['fallen']:.2f} s")
+    return push_times(cfg, step_starts_of(ref["history"]))[scenario], ref
 
 
 PUSH_POINTS = ("torso_com", "hip", "shoulder", "paper")
@@ -122,6 +161,9 @@ def sweep_task(args) -> dict:
     scen, var, impulses, t_push, mass, overrides, stab_overrides, *rest = args
     point = rest[0] if rest else "torso_com"
     runs = {}
+    ref = None
+    if t_push is None:       # the phase of this variant's own unpushed run (push_phase measured)
+        t_push, ref = measured_push_time(scen, var, overrides, stab_overrides)
 
     def run_push(J):
         r = run_one({"scenario": scen, "variant": var, "impulse_Ns": J, "axis": SCENARIOS[scen]["axis"],
@@ -134,11 +176,12 @@ def sweep_task(args) -> dict:
     best = res["impulse_Ns"]
     keep = runs.get(best) or (runs[min(runs)] if runs else None)
     dv = None
-    if best > 0:             # the CoM velocity the survived push added (against the same run unpushed)
+    if best > 0 and ref is None:   # the CoM velocity the survived push added (against the same run unpushed)
         ref = run_one({"scenario": scen, "variant": var, "command": SCENARIOS[scen]["command"], "overrides": overrides,
                        "stabilizer_overrides": stab_overrides, "duration_s": t_push + metrics.PUSH_DURATION_S + 0.05})
+    if best > 0:
         dv = push_com_velocity_change(runs[best], ref, SCENARIOS[scen]["axis"], t_push)
-    return {"scenario": scen, "variant": var, **res, "example": keep, "dv_com_push_mps": dv,
+    return {"scenario": scen, "variant": var, "push_t_s": t_push, **res, "example": keep, "dv_com_push_mps": dv,
             "first_fall": next((runs[J] for J, ok in res["tried"] if not ok), None)}
 
 
@@ -188,6 +231,10 @@ def main(argv=None) -> int:
                     help="where the push acts on the torso: its CoM (0.128 m above the hip pitch axis), the hip pitch "
                          "axis, the right shoulder, or paper = the paper's point per experiment (forward: the hip, "
                          "lateral: the right shoulder) (default %(default)s)")
+    ap.add_argument("--push-phase", default="measured", choices=("measured", "nominal"),
+                    help="when the push starts: measured = in the named step phase of each variant's own unpushed "
+                         "run (push_times of step_starts_of); nominal = on the planner's nominal step timeline, "
+                         "the same time for every variant (every figure before issue 9 part E) (default %(default)s)")
     ap.add_argument("--no-flight", action="store_true", help="skip the forced run/hop flight runs")
     a = ap.parse_args(argv)
     try:
@@ -223,7 +270,7 @@ def main(argv=None) -> int:
     variants = [v for v in a.variants.split(",") if v]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = [(s, v, impulses, times[s], mass, overrides, stab_overrides, a.push_point) for s in scens for v in variants]
+    tasks = [(s, v, impulses, times[s] if a.push_phase == "nominal" else None, mass, overrides, stab_overrides, a.push_point) for s in scens for v in variants]
     flight_tasks = [] if a.no_flight else [{"fixed_mode": m, "command": [0.0, 0.0, 0.0], "duration_s": 3.0,
                                             "overrides": overrides, "stabilizer_overrides": stab_overrides}
                                            for m in ("run", "hop")]
@@ -302,13 +349,13 @@ def write_results(out: Path, sweeps, flights, mass, z0, times, impulses, overrid
     for s in sweeps:
         fig = metrics.impulse_figures(s["impulse_Ns"], mass, z0)
         tried = ", ".join(f"{J:g}:{'y' if ok else 'n'}" for J, ok in s["tried"])
-        table.append(f"| {s['scenario']} (push at {times[s['scenario']]:.2f} s, {push_point_of(s['scenario'], push_point)}) | {VARIANT_NAMES[s['variant']]} | "
+        table.append(f"| {s['scenario']} (push at {s.get('push_t_s', times[s['scenario']]):.2f} s, {push_point_of(s['scenario'], push_point)}) | {VARIANT_NAMES[s['variant']]} | "
                      f"{fig['impulse_Ns']:.2f} | {fig['impulse_Ns_per_kg']:.3f} | {fig['dv_per_sqrt_gz0']:.3f} | {tried} | "
                      + "{mc} | {n} ({rh}) | {ew} | {dv} |")
         hist = (s["example"] or {}).get("history") or []
         modes = sorted({h["selected"] for h in hist})
         rows.append({"scenario": s["scenario"], "variant": s["variant"], **fig, "tried": s["tried"],
-                     "push_t_s": times[s["scenario"]], "push_point": push_point_of(s["scenario"], push_point),
+                     "push_t_s": s.get("push_t_s", times[s["scenario"]]), "push_point": push_point_of(s["scenario"], push_point),
                      "modes_selected": modes, **mode_switches(hist),
                      **walk_cost_peaks(s)})
         sw = rows[-1]

@@ -4,7 +4,8 @@
 
 Per row from 0.1 s before the push to the fall (or 1.3 s after the push): the selected mode and the
 running step's mode, step period and support side, the committed step duration T0 and next landing
-f1, the measured soles (x, z) and the soles' reference x (the stabilizer's input), the measured torso pitch against the plan's flywheel angle now and its
+f1, the measured soles (x, z) and the soles' reference x (the stabilizer's input; y for a lateral push, and
+the torso roll instead of its pitch), the measured torso pitch against the plan's flywheel angle now and its
 peak over the plan (eqs. 16-18), the true CoM x, the feet's vertical contact forces and the measured
 DCM error; then the servo saturation per joint after the push (metrics.servo_saturation), each mode's
 own plan per cycle (cost, running step's duration, next landing: where run or hop would step longer
@@ -25,7 +26,7 @@ from .config import load_config
 
 
 def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabilizer_overrides=None,
-          after_s: float = 1.3, push_point: str = "torso_com", joints=()):
+          after_s: float = 1.3, push_point: str = "torso_com", joints=(), push_phase: str = "measured"):
     """(run dict of experiments.run_one, list of text lines). ``joints``: names (contract.JOINT_NAMES)
     whose servo command, tracking error, torque, speed and available torque (the DC motor's line
     tau_s (1 - |w| / w_0)) are traced every 10 ms too."""
@@ -34,16 +35,23 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
     if bad:
         raise ValueError(f"unknown joint(s) {bad}; known: {list(contract.JOINT_NAMES)}")
     cfg = load_config(overrides or {})
-    tp = E.push_times(cfg)[scenario]
+    if push_phase == "measured":    # the named step phase of this variant's own unpushed run (experiments --push-phase)
+        tp, _ = E.measured_push_time(scenario, variant, overrides, stabilizer_overrides, cfg)
+    elif push_phase == "nominal":
+        tp = E.push_times(cfg)[scenario]
+    else:
+        raise ValueError(f"push phase must be measured or nominal, got {push_phase!r}")
     r = E.run_one({"scenario": scenario, "variant": variant, "impulse_Ns": impulse_Ns, "axis": E.SCENARIOS[scenario]["axis"],
                    "command": E.SCENARIOS[scenario]["command"], "push_t_s": tp, "overrides": overrides or {},
                    "stabilizer_overrides": stabilizer_overrides or {}, "push_point": push_point,
                    "duration_s": tp + metrics.PUSH_DURATION_S + metrics.SURVIVE_WINDOW_S + 0.05})
     t, H = r["t"], r["history"]
     ht = np.array([h["t_s"] for h in H])
+    ax = E.SCENARIOS[scenario]["axis"]          # the push's axis: soles, references, CoM along it, torso about it
+    a, ang = "xy"[ax], ("pitch", "roll")[ax]
     lines = [f"push at {tp:.3f} s, {impulse_Ns} N s at the {push_point}, variant {variant}: fell at {r['fallen']}",
-             "t [s]  sel  step per side  T0    f1x    f1y    Lx     Rx     Lz    Rz    Lx_ref Rx_ref  pitch  fw_now fw_peak [deg]  "
-             "com_x  F_L   F_R [N]  dcm_err x  y"]
+             f"t [s]  sel  step per side  T0    f1x    f1y    L{a}     R{a}     Lz    Rz    L{a}_ref R{a}_ref  {ang}  fw_now fw_peak [deg]  "
+             f"com_{a}  F_L   F_R [N]  dcm_err x  y"]
     end = min(r["fallen"] or math.inf, tp + after_s)
     for i in range(0, len(t), 2):              # log rows are 5 ms apart
         if t[i] < tp - 0.1:
@@ -53,9 +61,9 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
         h = H[int(np.clip(np.searchsorted(ht, t[i]) - 1, 0, len(H) - 1))]
         ls, rs, lr, rr = r["l_sole"][i], r["r_sole"][i], r["l_sole_ref"][i], r["r_sole_ref"][i]
         lines.append(f"{t[i]:.2f} {h['selected']:>4} {h['step_mode']:>4} {h['period']} {h['side']:+d} {h['T0']:.3f} "
-                     f"{h['f1'][0]:+.3f} {h['f1'][1]:+.3f} {ls[0]:+.3f} {rs[0]:+.3f} {ls[2]:.3f} {rs[2]:.3f} {lr[0]:+.3f} {rr[0]:+.3f} "
-                     f"{math.degrees(r['torso_rpy'][i, 1]):+5.1f} {math.degrees(h['theta0']):+5.1f} {math.degrees(h['theta_peak']):5.1f} "
-                     f"{r['com'][i, 0]:+.3f} {r['foot_force'][i, 0]:5.1f} {r['foot_force'][i, 1]:5.1f} "
+                     f"{h['f1'][0]:+.3f} {h['f1'][1]:+.3f} {ls[ax]:+.3f} {rs[ax]:+.3f} {ls[2]:.3f} {rs[2]:.3f} {lr[ax]:+.3f} {rr[ax]:+.3f} "
+                     f"{math.degrees(r['torso_rpy'][i, 1 - ax]):+5.1f} {math.degrees(h['theta0']):+5.1f} {math.degrees(h['theta_peak']):5.1f} "
+                     f"{r['com'][i, ax]:+.3f} {r['foot_force'][i, 0]:5.1f} {r['foot_force'][i, 1]:5.1f} "
                      f"{h['dcm_error'][0]:+.3f} {h['dcm_error'][1]:+.3f}")
     if joints:
         idx = [contract.JOINT_NAMES.index(j) for j in joints]
@@ -112,6 +120,8 @@ def main(argv=None) -> int:
                     help="stabilizer config override (repeatable)")
     ap.add_argument("--push-point", default="paper", choices=E.PUSH_POINTS,
                     help="where the push acts on the torso (experiments --push-point; default %(default)s)")
+    ap.add_argument("--push-phase", default="measured", choices=("measured", "nominal"),
+                    help="when the push starts (experiments --push-phase; default %(default)s)")
     ap.add_argument("--joints", default="", help="comma-separated joint names to trace (servo command, error, "
                     "torque, speed, what the motor line leaves), e.g. RHipPitch,RKneePitch")
     a = ap.parse_args(argv)
@@ -124,7 +134,7 @@ def main(argv=None) -> int:
         print(e, file=sys.stderr)
         return 2
     try:
-        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st, push_point=a.push_point,
+        _, lines = trace(a.scenario, a.variant, a.impulse, ov, st, push_point=a.push_point, push_phase=a.push_phase,
                          joints=[j for j in a.joints.split(",") if j])
     except ValueError as e:
         print(f"push_trace: {e}", file=sys.stderr)
