@@ -67,7 +67,7 @@ def trace(scenario: str, variant: str, impulse_Ns: float, overrides=None, stabil
                      f"{h['dcm_error'][0]:+.3f} {h['dcm_error'][1]:+.3f}")
     if joints:
         idx = [contract.JOINT_NAMES.index(j) for j in joints]
-        lines.append("joints: t [s] then per joint: command [rad], error (measured - command) [rad], torque [N m], "
+        lines.append("joints: t [s] then per joint: command [rad], error (command - measured, batch q_err) [rad], torque [N m], "
                      "speed [rad/s], torque the motor line leaves at that speed [N m]")
         lines.append("t [s] " + " | ".join(f"{j}: cmd err tau w tau_avail" for j in joints))
         for i in range(0, len(t), 2):
