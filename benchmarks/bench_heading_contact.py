@@ -15,7 +15,7 @@ Per run it prints:
   support sole, along the sole yaw) -- where ZMP preview's ~1.8 % of the thesis speed goes.
 
 Usage: python3 benchmarks/bench_heading_contact.py [--gaits zmp_preview lipm3d walk2014]
-       [--runs fwd side turn fast] [--impedance-d 0.95 0.1] [--heading JSON] [--stabilizer JSON] [--turn-wz 0.15] [--duration 20] [--jobs 2]
+       [--runs fwd side turn fast] [--impedance-d 0.95 0.1] [--heading JSON] [--stabilizer JSON] [--gait-config JSON] [--turn-wz 0.15] [--duration 20] [--jobs 2]
 fwd / side = the scenario runner's forward / sideward commands (config/scenarios.yaml), turn = 0.1
 m/s with 0.15 rad/s, fast = the thesis's forward speed (scenarios forward_thesis).
 """
@@ -108,10 +108,12 @@ def figures(log, command, t_from_s: float = 2.0) -> dict:
 
 
 def one(task):
-    gait, run, d, duration, heading, turn_wz, stab = task
+    gait, run, d, duration, heading, turn_wz, stab, gait_cfg = task
     from nao_gait_nodes.evaluation.batch import run_scenario
     cmd = command_of(gait, run, turn_wz)
     cfg = {"gait": gait, "heading_hold": heading, "stabilizer": stab}
+    if gait_cfg:
+        cfg["gait_config"] = gait_cfg
     if d is not None:
         cfg["sim"] = {"contact": {"impedance_d": d}}
     log = run_scenario({"command": cmd, "duration_s": duration}, cfg)
@@ -129,6 +131,8 @@ def main(argv=None) -> int:
                     help='heading_hold overrides for every run, JSON, e.g. \'{"integral_time_s": 3.0}\'')
     ap.add_argument("--stabilizer", type=json.loads, default={},
                     help='stabilizer overrides for every run, JSON, e.g. \'{"swing_tilt_compensation": false}\'')
+    ap.add_argument("--gait-config", type=json.loads, default={},
+                    help='gait config overrides for every run, JSON, e.g. \'{"use_virtual_torque": false}\'')
     ap.add_argument("--turn-wz", type=float, default=TURN_WZ_RADPS,
                     help=f"turn rate of the turn run [rad/s] (default {TURN_WZ_RADPS})")
     ap.add_argument("--duration", type=float, default=20.0, help="seconds per run (default 20)")
@@ -139,9 +143,9 @@ def main(argv=None) -> int:
             ap.error(f"--impedance-d must be in (0, 1), got {d}")
     if a.duration <= 2.0 or a.jobs < 1:
         ap.error("--duration must be > 2 s and --jobs >= 1")
-    if not isinstance(a.heading, dict) or not isinstance(a.stabilizer, dict):
-        ap.error("--heading and --stabilizer must be JSON objects")
-    tasks = [(g, r, d, a.duration, a.heading, a.turn_wz, a.stabilizer) for d in a.impedance_d for g in a.gaits for r in a.runs]
+    if not all(isinstance(x, dict) for x in (a.heading, a.stabilizer, a.gait_config)):
+        ap.error("--heading, --stabilizer and --gait-config must be JSON objects")
+    tasks = [(g, r, d, a.duration, a.heading, a.turn_wz, a.stabilizer, a.gait_config) for d in a.impedance_d for g in a.gaits for r in a.runs]
     print(f"{len(tasks)} runs of {a.duration:g} s, {a.jobs} at a time", file=sys.stderr, flush=True)
     with ProcessPoolExecutor(max_workers=a.jobs) as ex:
         for n, (g, r, d, cmd, f) in enumerate(ex.map(one, tasks), 1):

@@ -70,14 +70,19 @@ def test_zmp_preview_folds_the_virtual_acceleration_with_a_bounded_dcm_displacem
 
 def test_per_gait_virtual_model_defaults():
     """issue 8 item 2's measured choice: 3D-LIPM takes the hand-off (its closed loop from the
-    observed CoM); ZMP preview (its start drifts with it) and Walk2014 (its push rejection suffers)
-    keep the local pull-back, and ZMP preview does not fold virt_acc then (no double count)."""
+    observed CoM); ZMP preview takes it too, folded into its model, together with the swing blend
+    that removes the touch-down vault (p8x; without the blend the hand-off had no margin);
+    Walk2014 (its push rejection suffers) keeps the local pull-back. The gait's fold and the
+    stabilizer's model go together (else virt_acc is counted twice or not at all)."""
     from nao_gait_nodes.gaits.footsteps import load_config
     from nao_gait_nodes.control.stabilizer import Stabilizer
-    assert load_config("zmp_preview")["use_virtual_torque"] is False
-    want = {"lipm3d": True, "zmp_preview": False, "walk2014": False, "": False}
+    assert load_config("zmp_preview")["use_virtual_torque"] is True
+    want = {"lipm3d": True, "zmp_preview": True, "walk2014": False, "": False}
     for gait, handoff in want.items():
         assert Stabilizer({"gait": gait})._handoff is handoff, gait
+    assert Stabilizer({"gait": "zmp_preview"})._blend_h == 0.02
+    for gait in ("lipm3d", "walk2014", ""):
+        assert Stabilizer({"gait": gait})._blend_h is None, gait
     assert Stabilizer({"gait": "lipm3d", "virtual_model": "local"})._handoff is False
 
 

@@ -40,8 +40,8 @@ virtual_offset_limit_m: 0.03
 # "virt_acc"), the planner folds it into its model (zmp_preview use_virtual_torque), δc stays 0
 # (with local AND a planner that absorbs it, the displacement is counted twice). In handoff the
 # τ_virt handed on is the part of τ_stab not realisable about the plan's ZMP clamped into the
-# polygon (Stabilizer._handoff_virtual_torque_t). Default local (zmp_preview, walk2014, dmp,
-# mode_planner); per_gait lipm3d: handoff (issue 8 item 2, measured per gait in README
+# polygon (Stabilizer._handoff_virtual_torque_t). Default local (walk2014, dmp, mode_planner);
+# per_gait lipm3d and zmp_preview: handoff (issue 8 item 2, p8x; measured per gait in README
 # "Virtual-torque hand-off per gait").
 virtual_model: local
 # Torso orientation wanted: roll 0, pitch from the reference.
@@ -83,7 +83,7 @@ swing_relative_to: measured  # measured: FK of the measured support leg; desired
 # w = smoothstep(dz / h), 0 at lift-off and touch-down. null = w 1 throughout single support, so the
 # targets jump where double support takes both soles from the plan (ZMP preview at touch-down: knee
 # -8 deg in 5 ms; the robot is thrown up 9.5 mm and turns and slides on the nearly unloaded new
-# support sole; issue 8 p8y).
+# support sole; issue 8 p8y). per_gait zmp_preview: 0.02 (issue 8 p8x).
 swing_tilt_blend_height_m: null
 # Safe stand when the tiers above stop answering (nao_gait_nodes/control/safe_stand.py; the bridge's
 # tier_loss_timeout_s starts it, realtime mode): land the swing foot over safe_stand_land_s, then
@@ -112,15 +112,24 @@ per_gait:
   # from t = 0 at 0.15 m/s turns +3.11 deg in 4 s (tests/test_start_stop_steer.py bounds 3 deg; it turns
   # left at 0.13-0.16 m/s, cause not found). Turn it on with {servo_sag_feedforward: {enabled: true}}
   # (README "The 0.2 s step and the CoM swinging offset").
-  # virtual_model stays local (issue 8 item 2): the hand-off (with zmp_preview use_virtual_torque)
-  # rejects the push faster (0.00 vs 1.51 s) but drifts sideward 1.98 vs 0.81 cm/m, and the t = 0 start
-  # passes only at its edge (+2.91 deg against 3; issue 8 p8z, README "Virtual-torque hand-off per gait").
-  # swing_tilt_blend_height_m (issue 8 p8y) is left off here too (opt-in): 0.02 (the swing apex) takes
-  # out the touch-down vault (thesis forward 26.48 vs 25.27 cm/s, push 0.00 vs 1.51 s, heading RMS
-  # 0.17-0.19 vs 1.8-1.9 deg, hand-off start +0.07 deg) but the T = 0.2 s CoM swing rises 7.59 -> 8.14 mm;
-  # 0.01 fails the start test's drift (3.56 cm/m, bound 3.5). Walk2014 jumps at its switches as well
-  # (hip/knee 7.9 deg in 5 ms; 1.3 with 0.02), not measured further (README "Starting, stopping, steering").
-  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
+  # virtual_model handoff with swing_tilt_blend_height_m 0.02 (issue 8 p8x; with zmp_preview.yaml
+  # use_virtual_torque true): Honda's hand-off of τ_virt to the preview model, and the swing placement
+  # blended into the plan's by the planned swing height (w = smoothstep(dz / 0.02 m), 0.02 m = the swing
+  # apex), which removes the touch-down vault (the landing leg's targets jumped 8 deg in 5 ms where
+  # double support takes the soles from the plan; the robot was thrown up 9.5 mm, turned and slid on
+  # the unloaded new sole; p8y). Either alone had no margin: the hand-off without the blend drifted
+  # 1.98 cm/m sideward (bound 2) and passed the start test at +2.91 deg (bound 3); local with the blend
+  # passes everything too but keeps the pull-back spring the paper does not have. Measured, both
+  # together against the old default (local, no blend; 20 s batch, benchmarks/bench_handoff.py, README
+  # "Virtual-torque hand-off per gait"): thesis forward 26.71 vs 25.27 cm/s (thesis 25.73), push 0.8 N s
+  # rejected 0.00 vs 1.51 s (thesis 1.01), sideward 7.89 cm/s 0.24 vs 8.51 cm/s 0.81 cm/m, 0.15 m/s
+  # 17.73 cm/s vs fell 17.08 s, start test 2.83 cm/m +0.07 deg vs 1.63 cm/m -0.20 deg, heading RMS
+  # 0.17-0.22 vs 1.8-1.9 deg, 0.3 rad/s turn walks 20 s vs fell 9.96 s. Worse: the T = 0.2 s CoM
+  # swing 7.99 vs 7.59 mm median (thesis 5.8, unmet either way). 0.01 failed the start test's drift
+  # (3.56 cm/m, bound 3.5; with local). Walk2014 jumps at its switches as well (hip/knee 7.9 deg in
+  # 5 ms; 1.3 with 0.02), not measured further (README "Starting, stopping, steering").
+  zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0], virtual_model: handoff,
+                swing_tilt_blend_height_m: 0.02}
   # lipm3d: no double support and re-planning from the observed CoM: falls within 2 s with the
   # shared defaults (stepping in place too); walks 20 s with the sagittal loop on and the swing
   # sole from the plan (the imu estimate: the kinematic one makes the T = 0.2 s sway run fall at 3.2 s).

@@ -18,12 +18,18 @@ plan_horizon_s: 0.2   # length of each Plan returned to the state manager [s]
 plan_sample_dt_s: 0.005   # Plan sampling: the cubic (constant-jerk) CoM inside each T_s is exact
 # Fold the virtual CoM acceleration from the state manager into the model (Honda §III-B hand-off;
 # set it together with the stabilizer's virtual_model handoff, else the displacement is counted
-# twice). false (default): the stabilizer's own δc. Issue 8 p8z, measured at gain 1.0 with
-# virtual_integral false and virtual_dcm_limit_m 0.0075 (README "Virtual-torque hand-off per gait"):
-# push rejected in 0.00 vs 1.51 s and 0.15 m/s walks 20 s (local falls at 17.08 s), but sideward
-# drifts 1.98 vs 0.81 cm/m and forward 0.31 vs 0.13 cm/m, and tests/test_start_stop_steer.py passes
-# only at the edge (+2.91 deg against 3; other bounds fail it), so it stays opt-in.
-use_virtual_torque: false
+# twice). true (default since issue 8 p8x): Honda's hand-off, with the stabilizer's per_gait
+# zmp_preview {virtual_model: handoff, swing_tilt_blend_height_m: 0.02}. Without the swing blend the
+# hand-off had no margin (p8z/p8y: sideward drift 1.98 cm/m against the 2 cm/m bound, the start test
+# +2.91 deg against 3); those figures were set by the touch-down vault (the swing_tilt_compensation
+# target jump at double support), which the blend removes. Measured with both (20 s batch,
+# benchmarks/bench_handoff.py --variants handoff_1.0 --stabilizer '{"swing_tilt_blend_height_m": 0.02}';
+# README "Virtual-torque hand-off per gait"): thesis forward 26.71 cm/s (thesis 25.73), 0.18 cm/m;
+# 0.8 N s push rejected in 0.00 s (thesis 1.01); sideward 7.89 cm/s, 0.24 cm/m; 0.15 m/s walks 20 s
+# (17.73 cm/s); the start test 2.83 cm/m (bound 3.5), +0.07 deg (bound 3); 0.3 rad/s turn walks 20 s.
+# Worse: the T = 0.2 s CoM swing 7.99 mm median (7.59 before; thesis 5.8, unmet either way).
+# false: the stabilizer's own δc (virtual_model local), the default before.
+use_virtual_torque: true
 # Bound of the model's DCM displacement by the hand-off (x - the undisplaced model, per axis) [m].
 # ASSUMPTION, derived: the preview servo above answers a DCM displacement ξ with a plan-ZMP peak of
 # 3.76 ξ 40 ms later (tests/test_handoff.py); the ZMP's room towards the sole's inner edge is
