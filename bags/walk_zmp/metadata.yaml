@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 14000031162
+    nanoseconds: 10000449631
   starting_time:
-    nanoseconds_since_epoch: 1797323350587641487
-  message_count: 8448
+    nanoseconds_since_epoch: 1797345353226685636
+  message_count: 8437
   topics_with_message_count:
     - topic_metadata:
         name: /clock
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 30
+      message_count: 19
     - topic_metadata:
         name: /events
         type: diagnostic_msgs/msg/DiagnosticStatus
@@ -454,9 +454,9 @@ rosbag2_bagfile_information:
   files:
     - path: walk_zmp_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797323350587641487
+        nanoseconds_since_epoch: 1797345353226685636
       duration:
-        nanoseconds: 14000031162
-      message_count: 8448
+        nanoseconds: 10000449631
+      message_count: 8437
   custom_data: ~
   ros_distro: jazzy
