@@ -131,7 +131,7 @@ class _Cmd:
 
 
 VARIANTS = [
-    ("zmp_preview", {}, 0),                                           # kinematic error (per_gait)
+    ("zmp_preview", {}, 0),                   # kinematic error, hand-off, swing blend 0.02 (per_gait)
     ("walk2014", {"hip_roll_compliance": {"enabled": True}, "support_hip_roll_rad": 0.02}, 0),
     ("lipm3d", {"swing_relative_to": "desired", "ik_every_n": 2, "virtual_model": "handoff",
                 "error_estimate": "kinematic"}, 0),
