@@ -125,8 +125,11 @@ per_gait:
   # rejected 0.00 vs 1.51 s (thesis 1.01), sideward 7.89 cm/s 0.24 vs 8.51 cm/s 0.81 cm/m, 0.15 m/s
   # 17.73 cm/s vs fell 17.08 s, start test 2.83 cm/m +0.07 deg vs 1.63 cm/m -0.20 deg, heading RMS
   # 0.17-0.22 vs 1.8-1.9 deg, 0.3 rad/s turn walks 20 s vs fell 9.96 s. Worse: the T = 0.2 s CoM
-  # swing 7.99 vs 7.59 mm median (thesis 5.8, unmet either way). 0.01 failed the start test's drift
-  # (3.56 cm/m, bound 3.5; with local). Walk2014 jumps at its switches as well (hip/knee 7.9 deg in
+  # swing 7.99 vs 7.59 mm median (thesis 5.8, unmet either way). 0.02 = footsteps.swing_height_m (the
+  # apex: w reaches 1 at mid-swing). Measured around it with the hand-off: the swing falls with h
+  # (0.0175 8.99, 0.025 7.53, 0.0275 7.60 mm) while the forward speed rises past the command (0.025:
+  # 27.40 cm/s; the start drift 2.97 cm/m), and 0.015 stops realising the 0.2 s step (cycle 0.79 s).
+  # 0.01 failed the start test's drift (3.56 cm/m, bound 3.5; with local). Walk2014 jumps at its switches as well (hip/knee 7.9 deg in
   # 5 ms; 1.3 with 0.02), not measured further (README "Starting, stopping, steering").
   zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0], virtual_model: handoff,
                 swing_tilt_blend_height_m: 0.02}
