@@ -605,7 +605,16 @@ class NaoSim:
     def foot_wrench(self, side: str) -> Tuple[float, float, float]:
         """What the FSRs report for one foot: (Σ cells N, CoP x, CoP y) in the sole frame."""
         s = self._side(side)
-        f = self._cells_of(s)
+        return self._wrench_of(self._cells_of(s), s)
+
+    def foot_wrenches(self) -> Tuple[Tuple[float, float, float], Tuple[float, float, float]]:
+        """(left, right) :meth:`foot_wrench` from one :meth:`fsr` read: the same numbers (the
+        cells of each foot as a fresh (4,) array, as :meth:`_cells_of` gives them), one split."""
+        f8 = self.fsr()
+        return self._wrench_of(f8[:4].copy(), "left"), self._wrench_of(f8[4:].copy(), "right")
+
+    def _wrench_of(self, f: np.ndarray, s: str) -> Tuple[float, float, float]:
+        """(Σ cells N, CoP x, CoP y) in the sole frame of side ``s`` from its 4 cell forces ``f``."""
         tot = float(f.sum())
         if tot <= 0.0:
             return 0.0, 0.0, 0.0

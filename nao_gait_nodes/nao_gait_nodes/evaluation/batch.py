@@ -65,14 +65,21 @@ class WalkLog:
         return float(self.t[-1]) if len(self.t) else 0.0
 
 
-def _cop_world(sim, wrenches=None) -> np.ndarray:
+#: the WalkLog's per-sample arrays and the shape of one row (run_scenario fills them in this order)
+_LOG_COLUMNS = {"t": (), "com": (3,), "com_vel": (3,), "torso_pos": (3,), "torso_rpy": (3,), "com_ref": (3,),
+                "zmp_ref": (2,), "cop": (2,), "l_sole": (4,), "r_sole": (4,), "l_sole_ref": (4,),
+                "r_sole_ref": (4,), "support": (), "tau_virt": (2,), "effort": (26,), "q_err": (26,),
+                "q_cmd": (26,), "joint_vel": (26,), "foot_force": (2,)}
+
+
+def _cop_world(sim, wrenches=None, soles=None) -> np.ndarray:
     """The measured (FSR) centre of pressure in the world; ``wrenches``: the two feet's
-    ``sim.foot_wrench`` (left, right) if the caller has them already."""
+    ``sim.foot_wrench`` (left, right), ``soles``: their ``sim.sole_pose``, if the caller has them already."""
     tot, acc = 0.0, np.zeros(2)
     for i, side in enumerate(("left", "right")):
         F, x, y = sim.foot_wrench(side) if wrenches is None else wrenches[i]
         if F > 0:
-            sx, sy, _, yaw = sim.sole_pose(side)
+            sx, sy, _, yaw = sim.sole_pose(side) if soles is None else soles[i]
             c, s = math.cos(yaw), math.sin(yaw)
             acc += F * np.array([sx + c * x - s * y, sy + s * x + c * y])
             tot += F
@@ -131,26 +138,33 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
     push = sc.get("push")
     push_step = int(round(float(push["t_s"]) / dt)) if push else -1
     every = max(1, int(cfg["log_every_n"]))
-    rows = {k: [] for k in ("t", "com", "com_vel", "torso_pos", "torso_rpy", "com_ref", "zmp_ref",
-                            "cop", "l_sole", "r_sole", "l_sole_ref", "r_sole_ref", "support", "tau_virt",
-                            "effort", "q_err", "q_cmd", "joint_vel", "foot_force")}
+    # the log, preallocated: one row per logged step k = 0, every, 2 every, ... < n_total
+    n_rows = -(-n_total // every)
+    cols = {k: np.empty((n_rows,) + shape) for k, shape in _LOG_COLUMNS.items()}
+    (t_col, com_col, com_vel_col, torso_pos_col, torso_rpy_col, com_ref_col, zmp_ref_col, cop_col,
+     l_sole_col, r_sole_col, l_sole_ref_col, r_sole_ref_col, support_col, tau_virt_col, effort_col,
+     q_err_col, q_cmd_col, joint_vel_col, foot_force_col) = cols.values()
+    row = 0
     changes = [(int(round(r[0] / dt)), r[1:]) for r in (sc.get("command_changes") or [])]
     fallen = None
+    stop_on_fall = bool(cfg["stop_on_fall"])
     pred = None
     fsr_5ms = {}
+    # bound once: the loop runs 2000 times per sim second
+    sensor_frame, update, set_targets, sim_step = sim.sensor_frame, stab.update, sim.set_targets, sim.step
     wall0 = time.perf_counter()
     ref = None
     for k in range(n_total):
-        plan = None
         while changes and k >= changes[0][0]:          # a live command, as /cmd_vel gives it
             planner.set_command(*changes.pop(0)[1])
-        frame = sim.sensor_frame()                     # one read per step: nothing below moves the sim
-        if k % n_sm == 0:                              # the 5 ms FSR stream (/sensors/fsr/cells_5ms)
-            fsr_5ms[k] = np.array(frame.fsr, dtype=float)
-            fsr_5ms.pop(k - n_pl, None)
-        if smt.is_planner_step(k):
-            plan = planner.plan(k * dt, robot_state(frame, fsr_history=fsr_history(fsr_5ms, k, n_sm, n_pl, dt)), pred)
+        frame = sensor_frame()                         # one read per step: nothing below moves the sim
         if k % n_sm == 0:
+            fsr_5ms[k] = np.array(frame.fsr, dtype=float)   # the 5 ms FSR stream (/sensors/fsr/cells_5ms)
+            fsr_5ms.pop(k - n_pl, None)
+            plan = None
+            if k % n_pl == 0:                          # smt.is_planner_step(k): n_pl is a multiple of n_sm
+                plan = planner.plan(k * dt, robot_state(frame, fsr_history=fsr_history(fsr_5ms, k, n_sm, n_pl, dt)),
+                                    pred)
             ref, p = smt.tick(k, plan, stabilizer_state(stab))
             stab.set_reference(ref)
             if p is not None:
@@ -158,38 +172,41 @@ def run_scenario(scenario: Optional[dict] = None, config: Optional[dict] = None)
         if k == push_step:
             sim.apply_push(push["body"], np.asarray(push["force_N"], float), float(push["duration_s"]),
                            push.get("point_m"))
-        cmd_out = stab.update(frame)
-        sim.set_targets(cmd_out.positions)
-        sim.step(1)
+        cmd_out = update(frame)
+        set_targets(cmd_out.positions)
+        sim_step(1)
         if k % every == 0:
             pos, quat = sim.torso_pose()
             r, p = quat_to_rp(quat)
             w, x, y, z = quat
-            rows["t"].append(sim.t_s)
-            rows["com"].append(sim.com())
-            rows["com_vel"].append(sim.com_velocity())
-            rows["torso_pos"].append(pos)
-            rows["torso_rpy"].append([r, p, math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))])
-            rows["com_ref"].append(ref.com.copy())
-            rows["zmp_ref"].append(ref.zmp.copy())
-            wrenches = (sim.foot_wrench("left"), sim.foot_wrench("right"))
-            rows["cop"].append(_cop_world(sim, wrenches))
-            rows["l_sole"].append(sim.sole_pose("left"))
-            rows["r_sole"].append(sim.sole_pose("right"))
-            rows["l_sole_ref"].append(ref.l_sole.copy())
-            rows["r_sole_ref"].append(ref.r_sole.copy())
-            rows["support"].append(ref.support)
-            rows["tau_virt"].append(np.array(stab.status["tau_virt"]))
-            rows["effort"].append(sim.joint_efforts())
-            rows["q_err"].append(cmd_out.positions - sim.joint_positions())
-            rows["q_cmd"].append(cmd_out.positions)
-            rows["joint_vel"].append(sim.joint_velocities())
-            rows["foot_force"].append([wrenches[0][0], wrenches[1][0]])
+            t_col[row] = sim.t_s
+            com_col[row] = sim.com()
+            com_vel_col[row] = sim.com_velocity()
+            torso_pos_col[row] = pos
+            torso_rpy_col[row] = (r, p, math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+            com_ref_col[row] = ref.com
+            zmp_ref_col[row] = ref.zmp
+            wrenches = sim.foot_wrenches()
+            soles = (sim.sole_pose("left"), sim.sole_pose("right"))
+            cop_col[row] = _cop_world(sim, wrenches, soles)
+            l_sole_col[row], r_sole_col[row] = soles
+            l_sole_ref_col[row] = ref.l_sole
+            r_sole_ref_col[row] = ref.r_sole
+            support_col[row] = ref.support
+            tau_virt_col[row] = stab.status["tau_virt"]
+            effort_col[row] = sim.joint_efforts()
+            q_cmd = cmd_out.positions
+            q_err_col[row] = q_cmd - sim.joint_positions()
+            q_cmd_col[row] = q_cmd
+            joint_vel_col[row] = sim.joint_velocities()
+            foot_force_col[row] = (wrenches[0][0], wrenches[1][0])
+            row += 1
             if fallen is None and sim.fallen():
                 fallen = sim.t_s
-                if cfg["stop_on_fall"]:
+                if stop_on_fall:
                     break
-    arr = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    # (a run with no logged row gives 1-D empty arrays, as the list-based log did)
+    arr = {k: (v[:row].copy() if row < n_rows else v) if row else np.zeros(0) for k, v in cols.items()}
     hist = getattr(planner.gait, "history", None)
     close = getattr(planner.gait, "close", None)
     if close:
