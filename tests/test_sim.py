@@ -331,3 +331,29 @@ def test_bad_config_raises_value_error():
         NaoSim({"contact": {"mu": 1.0}})
     with pytest.raises(ValueError, match="r_s_m"):
         NaoSim({"contact": {"r_s_m": 0.0}})
+
+
+def test_foot_wrenches_equal_foot_wrench():
+    """NaoSim.foot_wrenches() (one FSR split for both feet, the batch runner's log) returns exactly
+    (foot_wrench("left"), foot_wrench("right")): standing, pushed sideways and back (the CoP
+    moves over the soles, one foot unloads) and lifted clear of the floor (no contact)."""
+    sim = NaoSim()
+    sim.reset("standing")
+    q0 = sim.keyframe_positions("standing")
+    seen_unloaded = seen_loaded = 0
+    for k in range(1200):
+        if k == 200:
+            sim.apply_push("torso", np.array([0.0, 25.0, 0.0]), 0.1)
+        if k == 600:
+            sim.apply_push("torso", np.array([-20.0, -25.0, 0.0]), 0.1)
+        if k == 1100:
+            sim.data.qpos[2] += 0.5        # lifted: both feet off the floor
+            mujoco.mj_forward(sim.model, sim.data)
+        sim.set_targets(q0)
+        sim.step()
+        if k % 5 == 0:
+            both = sim.foot_wrenches()
+            assert both == (sim.foot_wrench("left"), sim.foot_wrench("right")), k
+            seen_unloaded += sum(w[0] == 0.0 for w in both)
+            seen_loaded += sum(w[0] > 0.0 for w in both)
+    assert seen_loaded > 100 and seen_unloaded >= 2, (seen_loaded, seen_unloaded)
