@@ -75,15 +75,17 @@ _LOG_COLUMNS = {"t": (), "com": (3,), "com_vel": (3,), "torso_pos": (3,), "torso
 def _cop_world(sim, wrenches=None, soles=None) -> np.ndarray:
     """The measured (FSR) centre of pressure in the world; ``wrenches``: the two feet's
     ``sim.foot_wrench`` (left, right), ``soles``: their ``sim.sole_pose``, if the caller has them already."""
-    tot, acc = 0.0, np.zeros(2)
+    # scalar floats: the same IEEE operations, in the same order, as the (2,)-array sum it replaced
+    tot = acc_x = acc_y = 0.0
     for i, side in enumerate(("left", "right")):
         F, x, y = sim.foot_wrench(side) if wrenches is None else wrenches[i]
         if F > 0:
             sx, sy, _, yaw = sim.sole_pose(side) if soles is None else soles[i]
             c, s = math.cos(yaw), math.sin(yaw)
-            acc += F * np.array([sx + c * x - s * y, sy + s * x + c * y])
+            acc_x += F * (sx + c * x - s * y)
+            acc_y += F * (sy + s * x + c * y)
             tot += F
-    return acc / tot if tot > 0 else np.full(2, np.nan)
+    return np.array([acc_x / tot, acc_y / tot]) if tot > 0 else np.full(2, np.nan)
 
 
 def _check_scenario(sc: dict) -> dict:
