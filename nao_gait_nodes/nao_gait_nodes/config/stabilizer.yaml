@@ -119,7 +119,7 @@ per_gait:
   # out the touch-down vault (thesis forward 26.48 vs 25.27 cm/s, push 0.00 vs 1.51 s, heading RMS
   # 0.17-0.19 vs 1.8-1.9 deg, hand-off start +0.07 deg) but the T = 0.2 s CoM swing rises 7.59 -> 8.14 mm;
   # 0.01 fails the start test's drift (3.56 cm/m, bound 3.5). Walk2014 jumps at its switches as well
-  # (hip/knee 7.9 deg in 5 ms; 1.3 with 0.02), not measured further (README "Starting, stopping, steering").
+  # (hip/knee 7.9 deg in 5 ms; 1.3 with 0.02) and takes 0.02 as its default (per_gait walk2014 below).
   zmp_preview: {error_estimate: kinematic, axis_gain_scale: [1.0, 1.0]}
   # lipm3d: no double support and re-planning from the observed CoM: falls within 2 s with the
   # shared defaults (stepping in place too); walks 20 s with the sagittal loop on and the swing
@@ -134,7 +134,18 @@ per_gait:
   # at 15 cm/s commanded, but sideward it then drifts backwards). It keeps the local pull-back
   # (issue 8 item 2): with handoff (it has no model to fold virt_acc into) the 0.8 N s push took
   # 5.28 s to reject against 0.00 s, and 0.3277 m/s fell at 15.31 s against 17.50 s.
-  walk2014: {}
+  # swing_tilt_blend_height_m 0.02 (issue 8 p8j; Walk2014's swing apex is 0.015 m + 0.01 |vx 2T| +
+  # 0.02 |vy 2T| = 15-16.5 mm, so the measured placement weighs at most 0.89 at the apex): it takes out
+  # the touch-down vault (hip/knee targets jumped 7.9 deg in 5 ms) and is measured better than off
+  # (benchmarks/walk2014_margin.py --stabilizer, batch 20 s from t = 0): the 0.8 N s push at 10 s is
+  # rejected in 0.00 s (1.04 off; thesis 0.93), at 9.75/10/10.15/10.3/10.5 s 0.54/0.00/0.54/0.23/0.00
+  # (off 0.00/1.04/1.44/1.82/1.25, mean 0.26 against 1.11 s); 0.3277 m/s walks 30.46 cm/s (28.70), every
+  # one of 16 forward commands 0.29-0.35 m/s and 6 sideward 0.05-0.125 m/s walks 20 s, each faster than
+  # off (0.1043: 10.32 against 9.11 cm/s); headings within 0.7 deg. Costs (scenario runner): forward
+  # 0.15 m/s 15.23 -> 14.23 cm/s, sideward 0.1043 drift 0.19 -> 1.03 cm/m, the T = 0.2 s sway cycle
+  # 0.460 -> 0.478 s. 0.01 / 0.015 also walk the ladder and take the 10 s push to 0.00 s (mean 0.36 /
+  # 0.32 s) but drift sideward at 5 cm/s 4.78 / 2.25 cm/m (off 1.88, 0.02: 1.58). README part K.
+  walk2014: {swing_tilt_blend_height_m: 0.02}
   # mode_planner (mode_planner_node): as lipm3d (imu estimate, sagittal loop on, swing sole from the
   # plan): stepping on the spot walked 4 s; zmp_preview's setting (kinematic) fell at 0.96 s (measured,
   # an earlier state of the planner). virtual_model stays local (issue 9 part C, measured with the
