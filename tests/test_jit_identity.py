@@ -132,7 +132,9 @@ class _Cmd:
 
 VARIANTS = [
     ("zmp_preview", {}, 0),                   # kinematic error, hand-off, swing blend 0.02 (per_gait)
-    ("walk2014", {"hip_roll_compliance": {"enabled": True}, "support_hip_roll_rad": 0.02}, 0),
+    # swing-tilt compensation without the blend (no gait's default since p8x / p8j)
+    ("walk2014", {"hip_roll_compliance": {"enabled": True}, "support_hip_roll_rad": 0.02,
+                  "swing_tilt_blend_height_m": None}, 0),
     ("lipm3d", {"swing_relative_to": "desired", "ik_every_n": 2, "virtual_model": "handoff",
                 "error_estimate": "kinematic"}, 0),
     ("walk2014", {"swing_tilt_compensation": False, "torque_ratio_double": 0.5}, 3),   # + flight
