@@ -3,7 +3,7 @@
 case is refused before a run starts (run.sh before it sets up the venv or starts a node)."""
 import os
 import subprocess
-import ast
+import json
 import sys
 from pathlib import Path
 
@@ -66,15 +66,29 @@ def test_batch_cli_overrides_and_push_reach_the_run():
     differs from the default one."""
     def run(*extra):
         r = _run([sys.executable, "-m", "nao_gait_nodes.evaluation.batch", "--vx", "0.1", "--duration", "1.5",
-                  *extra])
+                  "--json", *extra])
         assert r.returncode == 0, r.stderr
-        return ast.literal_eval(r.stdout.strip().splitlines()[-1])
+        return json.loads(r.stdout.strip().splitlines()[-1])
     plain = run()
     assert plain["fallen"] is None
     pushed = run("--push-at", "0.5", "--push-force", "0,60,0")
     assert pushed["fallen"] is not None and pushed["fallen"] > 0.5
     slower = run("--set", "footsteps.step_duration_s=0.4", "--sim-set", "contact.mu_s=1.5")
     assert slower["fallen"] is None and slower["along_m"] != plain["along_m"]
+
+
+def test_batch_cli_prints_the_report_run_sh_prints():
+    """Without --json the batch runner prints the lines of run.sh's report (metrics.report_lines):
+    run, speed, drift, swing, servo saturation and thermal load, and the elapse time."""
+    r = _run([sys.executable, "-m", "nao_gait_nodes.evaluation.batch", "--vx", "0.1", "--duration", "2.5"])
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[0] == "run: 2.50 s of sim time, no fall, 0 push(es)"
+    assert lines[1].startswith("walking speed along the command: ") and lines[1].endswith("(commanded 10.0 cm/s)")
+    assert lines[2].startswith("drift: ") and "cm per m walked" in lines[2]
+    assert lines[3].startswith("CoM swinging offset: ")
+    assert lines[4].startswith("servo saturation") and lines[4].endswith("[servo model ds6]")
+    assert lines[5].startswith("thermal: ") and lines[6].startswith("elapse time: ")
 
 
 def test_batch_help_prints_the_configured_defaults():

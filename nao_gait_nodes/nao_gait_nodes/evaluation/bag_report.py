@@ -110,15 +110,7 @@ def report(bag_dir: str, command, step_duration_s: float = 0.5 * metrics.THESIS_
     out = {"sim_s": float(gt["t"][-1] - gt["t"][0])}
     falls = [e for e in gt["events"] if e.name == "fall"]
     out["fell"] = bool(falls)
-    moving = np.linalg.norm(cmd[:2]) > 0
-    if moving:
-        try:
-            out["speed_mps"] = metrics.walking_speed(gt["t"], gt["torso_pos"], cmd)
-        except ValueError:          # shorter than the 2 s steady start
-            out["speed_mps"] = None
-    out.update(metrics.drift(gt["t"], gt["torso_pos"], gt["torso_rpy"], cmd))
-    out["swing"] = metrics.com_swing_per_cycle(gt["t"], gt["com"], cmd if moving else (1.0, 0.0),
-                                               nominal_cycle_s=2 * step_duration_s)
+    out.update(metrics.run_figures(gt["t"], gt["torso_pos"], gt["torso_rpy"], gt["com"], cmd, step_duration_s))
     out["pushes"] = sum(1 for e in gt["events"] if e.name == "push")
     out["servo_lines"] = servo_lines(bag_dir)
     return out
@@ -145,29 +137,7 @@ def main(argv=None) -> int:
     except BagError as e:
         print(f"bag_report: {e}", file=sys.stderr)
         return 1
-    print(f"run: {r['sim_s']:.2f} s of sim time, {'FELL' if r['fell'] else 'no fall'}, {r['pushes']} push(es)")
-    if "speed_mps" in r:
-        sp = "— (run shorter than the 2 s steady start)" if r["speed_mps"] is None else f"{100 * r['speed_mps']:.2f} cm/s"
-        print(f"walking speed along the command: {sp} "
-              f"(commanded {100 * float(np.linalg.norm(a.command[:2])):.1f} cm/s)")
-    if r["drift_cm_per_m"] is not None:
-        print(f"drift: {r['drift_cm_per_m']:.2f} cm per m walked ({100 * r['perp_m']:+.1f} cm over "
-              f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
-    elif r.get("along_m") is not None:
-        print(f"drift: — (run shorter than the 2 s steady start; {100 * r['perp_m']:+.1f} cm across over "
-              f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
-    else:
-        print(f"heading change beyond the command: {r['heading_change_deg']:+.2f} deg")
-    sw = r["swing"]
-    if sw["median_m"] is None:
-        print("CoM swinging offset: — (no periodic sway found after the 2 s steady start)")
-    else:
-        nominal = 2 * a.step_duration
-        print(f"CoM swinging offset: {1000 * sw['median_m']:.2f} mm median, {1000 * sw['max_m']:.2f} mm max over "
-              f"{sw['cycles']} measured cycles of {sw['cycle_s']:.3f} s "
-              f"({'within' if sw['realised'] else 'NOT within'} 5 % of {nominal:.2f} s"
-              f"{'' if sw['realised'] else ': the step was not realised, not the thesis figure'})")
-    for line in r["servo_lines"]:
+    for line in metrics.report_lines(r, a.command, a.step_duration):
         print(line)
     return 0
 

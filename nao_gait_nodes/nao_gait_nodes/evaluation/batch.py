@@ -234,6 +234,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sim-set", action="append", default=[], metavar="KEY=YAML",
                     help="simulation override (nao_sim_bridge config/sim.yaml), e.g. --sim-set "
                          "contact.torsional_friction_m=0.05 (repeatable)")
+    ap.add_argument("--json", action="store_true",
+                    help="print the figures as one JSON object (metrics.summary) instead of the report's lines")
     a = ap.parse_args(argv)
     if a.gait not in registered_gaits() and ":" not in a.gait:
         ap.error(f"unknown gait {a.gait!r}; choose one of {', '.join(sorted(registered_gaits()))}")
@@ -270,8 +272,20 @@ def main(argv=None) -> int:
     except ValueError as e:
         ap.error(str(e))
     log = run_scenario(sc, cfg)
-    from nao_gait_nodes.evaluation.scenarios import default_step_duration   # the gait's own T, as bag_report --gait
-    print(metrics.summary(log, step_duration_s=default_step_duration(a.gait)))
+    from nao_gait_nodes.evaluation.scenarios import default_step_duration, servo_lines_of_log
+    T = default_step_duration(a.gait)          # the gait's own T, as bag_report --gait
+    if a.json:
+        import json
+        print(json.dumps(metrics.summary(log, step_duration_s=T), default=float))
+        return 0
+    r = dict(metrics.run_figures(log.t, log.torso_pos, log.torso_rpy, log.com, log.command, T),
+             sim_s=log.sim_s, fell=log.fallen is not None, fall_time_s=log.fallen, pushes=int("push" in sc),
+             servo_lines=[f"{ln} [servo model {log.motor_model}]" if i == 0 else ln
+                          for i, ln in enumerate(servo_lines_of_log(log))])
+    for line in metrics.report_lines(r, log.command, T):        # the lines run.sh's report prints
+        print(line)
+    print(f"elapse time: {log.wall_s:.1f} s wall for {log.sim_s:.2f} s of sim time (real-time factor "
+          f"{log.sim_s / log.wall_s:.2f})" if log.wall_s > 0 else "elapse time: —")
     return 0
 
 

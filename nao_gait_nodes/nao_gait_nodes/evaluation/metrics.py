@@ -387,6 +387,58 @@ def servo_report_lines(t, effort, joint_vel, tau_s, w_0, tau_cont, names, top: i
                 + (" (ABOVE)" if r["ratio"] > 1 else "") for r in th)]
 
 
+def run_figures(t, torso_pos, torso_rpy, com, command, step_duration_s: float) -> dict:
+    """A run's walking figures for the reports (run.sh's bag_report, the batch runner's command
+    line): ``speed_mps`` (moving commands only; None when shorter than the steady start), the
+    :func:`drift` keys and ``swing`` (:func:`com_swing_per_cycle` against the nominal cycle
+    2 x step_duration_s)."""
+    cmd = np.zeros(3)
+    c = np.asarray(command, dtype=float).reshape(-1)
+    cmd[:len(c)] = c
+    out = {}
+    moving = bool(np.hypot(*cmd[:2]) > 0)
+    if moving:
+        try:
+            out["speed_mps"] = walking_speed(t, torso_pos, cmd)
+        except ValueError:          # shorter than the 2 s steady start
+            out["speed_mps"] = None
+    out.update(drift(t, torso_pos, torso_rpy, cmd))
+    out["swing"] = com_swing_per_cycle(t, com, cmd if moving else (1.0, 0.0), nominal_cycle_s=2 * step_duration_s)
+    return out
+
+
+def report_lines(r: dict, command, step_duration_s: float) -> list:
+    """The text every run report prints (run.sh's bag_report, ``python -m
+    nao_gait_nodes.evaluation.batch``): ``r`` = :func:`run_figures` plus ``sim_s``, ``fell`` (and
+    optionally ``fall_time_s``), ``pushes`` and ``servo_lines``."""
+    cmd = np.asarray(command, dtype=float).reshape(-1)
+    fell = "no fall"
+    if r["fell"]:
+        fell = "FELL" + (f" at {r['fall_time_s']:.2f} s" if r.get("fall_time_s") is not None else "")
+    out = [f"run: {r['sim_s']:.2f} s of sim time, {fell}, {r['pushes']} push(es)"]
+    if "speed_mps" in r:
+        sp = "— (run shorter than the 2 s steady start)" if r["speed_mps"] is None else f"{100 * r['speed_mps']:.2f} cm/s"
+        out.append(f"walking speed along the command: {sp} (commanded {100 * float(np.hypot(*cmd[:2])):.1f} cm/s)")
+    if r["drift_cm_per_m"] is not None:
+        out.append(f"drift: {r['drift_cm_per_m']:.2f} cm per m walked ({100 * r['perp_m']:+.1f} cm over "
+                   f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
+    elif r.get("along_m") is not None:
+        out.append(f"drift: — (run shorter than the 2 s steady start; {100 * r['perp_m']:+.1f} cm across over "
+                   f"{r['along_m']:.2f} m), heading change {r['heading_change_deg']:+.2f} deg")
+    else:
+        out.append(f"heading change beyond the command: {r['heading_change_deg']:+.2f} deg")
+    sw = r["swing"]
+    if sw["median_m"] is None:
+        out.append("CoM swinging offset: — (no periodic sway found after the 2 s steady start)")
+    else:
+        nominal = 2 * step_duration_s
+        out.append(f"CoM swinging offset: {1000 * sw['median_m']:.2f} mm median, {1000 * sw['max_m']:.2f} mm max over "
+                   f"{sw['cycles']} measured cycles of {sw['cycle_s']:.3f} s "
+                   f"({'within' if sw['realised'] else 'NOT within'} 5 % of {nominal:.2f} s"
+                   f"{'' if sw['realised'] else ': the step was not realised, not the thesis figure'})")
+    return out + list(r.get("servo_lines", []))
+
+
 def summary(log, step_duration_s: Optional[float] = None) -> dict:
     """Walking speed, drift, CoM swing per measured cycle and fall for a WalkLog of a constant command."""
     out = {"fallen": log.fallen, "sim_s": log.sim_s, "wall_s": log.wall_s,
