@@ -11,7 +11,7 @@ commands for one configuration, and the breakdown of the FSR support switch's la
     python3 benchmarks/walk2014_margin.py --push 9.75,10,10.15,10.3,10.5   # the scenario runner's push, moved
 
 A command is ``vx,vy`` [m/s]. Every run is deterministic; one line per command: fallen at t, or
-walked 20 s with its speed (metrics.walking_speed) and heading change (metrics.drift). A
+walked 20 s with its speed (metrics.walking_speed), heading change and drift [cm/m] (metrics.drift). A
 configuration is robust only if its neighbours walk too: single runs flip on small changes
 (README, "Walk2014 at the thesis's speeds (issue 8, part W)").
 
@@ -68,7 +68,7 @@ def run_one(job):
                        {"gait": "walk2014", "gait_config": args["gait_config"],
                         "stabilizer": args["stabilizer"], "sim": args["sim"]})
     s = metrics.summary(log)
-    return vx, vy, log.fallen, s["speed_mps"], s.get("heading_change_deg")
+    return vx, vy, log.fallen, s["speed_mps"], s.get("heading_change_deg"), s.get("drift_cm_per_m")
 
 
 def lag_breakdown(vx, vy, args):
@@ -192,9 +192,10 @@ def main(argv=None):
     except (ValueError, IndexError):
         ap.error(f"--commands must be vx,vy pairs, got {a.commands!r}")
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
-        for vx, vy, fallen, v, head in ex.map(run_one, jobs):
+        for vx, vy, fallen, v, head, dr in ex.map(run_one, jobs):
             what = (f"fell at {fallen:.2f} s" if fallen is not None else
-                    f"walks, {100 * v:.2f} cm/s, heading {head:+.1f} deg")
+                    f"walks, {100 * v:.2f} cm/s, heading {head:+.1f} deg, drift "
+                    + (f"{dr:.2f} cm/m" if dr is not None else "n/a"))
             print(f"  command ({vx:.4g}, {vy:.4g}) m/s: {what}", flush=True)
     return 0
 

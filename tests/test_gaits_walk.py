@@ -76,7 +76,7 @@ def test_lipm_swing_offset_at_step_duration_0_2s():
 # thesis's 32.50 cm/s; Walk2014 does not reach its 32.77 (batch 20 s: 30.46 cm/s with the swing-tilt
 # blend, issue 8 p8j; 28.70 without; its steps last T + the pressure filter's lag while it strides
 # v T), so what it walks less 2.5 %.
-THESIS_FORWARD = {"lipm3d": (0.325, 0.325, 8.0), "walk2014": (0.3277, 0.297, 20.0)}
+THESIS_FORWARD = {"lipm3d": (0.325, 0.325, 8.0), "walk2014": (0.3277, 0.338, 20.0)}
 
 
 @pytest.mark.parametrize("gait", sorted(THESIS_FORWARD))

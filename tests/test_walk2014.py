@@ -371,10 +371,14 @@ def _planned_speed(g, plans, axis, t_from=1.5):
 def test_lateral_stride_over_the_measured_period():
     """The weight crosses late (1.3 T): with rUNSWift's stride vy·2T the body walks only about
     T / period of the command sideward; lateral_stride_period: measured strides over the running
-    mean of the FSR periods and walks the command."""
+    mean of the FSR periods and walks the command. Both with body_spans_measured_period off (it
+    strides sideward over the measured period too, and is the default since issue 8 part V)."""
     cmd = (0.0, 0.1, 0.0)
-    g_nom, p_nom = _walk(cmd, 5.0, cross_phi=1.3)
-    g_mea, p_mea = _walk(cmd, 5.0, cross_phi=1.3, cfg={"lateral_stride_period": "measured"})
+    off = {"body_spans_measured_period": False}
+    g_nom, p_nom = _walk(cmd, 5.0, cross_phi=1.3, cfg=off)
+    g_mea, p_mea = _walk(cmd, 5.0, cross_phi=1.3, cfg=dict(off, lateral_stride_period="measured"))
+    g_def, p_def = _walk(cmd, 5.0, cross_phi=1.3)      # the default strides sideward over it too
+    assert _planned_speed(g_def, p_def, 1) == pytest.approx(cmd[1], rel=0.1)
     period = float(np.median(np.diff(g_mea.switch_times[3:])))
     T = g_mea.period(cmd[1])
     assert period > 1.25 * T                       # the steps really are late

@@ -37,11 +37,19 @@ lateral_stride_period: nominal  # nominal: the sideward stride per cycle is vy x
                               # running mean (as lipm3d.yaml's key). OPTION, off (measured, batch 20 s from t = 0, issue 8
                               # part W): it walks 0.05-0.10 m/s sideward but falls at 0.1043, 0.11, 0.12 and 0.125 m/s, which
                               # the default walks (8.94 cm/s at 0.1043)
-body_spans_measured_period: false  # true: the body's forward profile runs over that running mean (clipped to [T, 3T]) and the
-                              # stride is speed x it; the swing sole still lands at T (see walk2014.py). OPTION, off: the
-                              # steps last T + the pressure filter's lag, so the body walks the command (sideward 0.1043:
-                              # 10.63 cm/s), but forward it falls at every command 0.30-0.34 m/s (2.9-6.4 s): the longer
-                              # stride puts the hip pitch at its torque ceiling in 17-24 % of the samples
+body_spans_measured_period: true  # true: the body's forward profile runs over that running mean (clipped to [T, 3T]) and the
+                              # stride (forward and sideward) is speed x it; the swing sole still lands at T (see
+                              # walk2014.py). DEFAULT since issue 8 part V, measured (batch 20 s from t = 0, DS6 servos,
+                              # k_ankle_pitch +0.02, swing-tilt blend 0.02; benchmarks/walk2014_margin.py): 0.3277 m/s
+                              # walks 34.66 cm/s (thesis 32.77; false: 30.46), 0.1043 sideward 10.90 cm/s (thesis 10.43;
+                              # false: 10.32), no fall over 0.29-0.35 m/s forward (10 commands) and 0.05-0.125 sideward
+                              # (5), drift <= 1.49 cm/m, heading within 0.6 deg; push 0.8 N s at 9.75/10/10.15/10.3/10.5 s
+                              # rejected in 0.655/0.00/0.00/0.665/0.00 s (mean 0.264; false: 0.54/0.00/0.535/0.235/0.00,
+                              # mean 0.262; thesis 0.93). It overshoots the command by 4-10 % (the steps land longer than
+                              # planned, as with false). This is rUNSWift's stride over OUR step time, not rUNSWift: on
+                              # the real robot its raw-ZMPL switch comes at about T, so it strides v x T over a step
+                              # that lasts T; here the pressure filter's lag makes the steps last ~0.263 s for T 0.23 s.
+                              # Before the sign fix and the blend (part W) it fell at every command 0.30-0.34 m/s
 late_switch_overrun_fraction: 0.5  # ASSUMPTION (measured; rUNSWift: 0, its linearStep ends at T): when the FSR switch
                               # comes after T (here most steps: median 0.26-0.31 s against T = 0.23 s), the body keeps
                               # its forward speed past T for up to this fraction of T, both feet down, instead of

@@ -53,13 +53,14 @@ execute it:
   (:func:`~nao_gait_nodes.gaits.footsteps.smooth_trapezoid01`, peak 1/(1 - ramp) x the mean), which
   asks the swing hip pitch / knee for less speed where the DC servo has no torque left (issue 8
   part D). The sideward travel, yaw and lift keep their profiles.
-* stride over the measured period (options, off; issue 8 part W): rUNSWift strides v·T and ends
+* stride over the measured period (options, issue 8 part W; body_spans_measured_period on by default since part V): rUNSWift strides v·T and ends
   its profiles at T, which walks the command only if the FSR ends the step at about T. Here the
   raw ZMPL crosses at about T but the pressure filter's lag makes the steps ~35 ms longer.
   ``lateral_stride_period: measured`` strides sideward over the running mean of the measured
   periods; ``body_spans_measured_period`` also runs the body's forward profile linearly over it
   (W14Phase.T_body), with the swing sole still landing at T, d/2 ahead of where the body will be
-  at T_body. Both make the body walk the command and both fall more (config/walk2014.yaml).
+  at T_body (the default since issue 8 part V: with the sign fix and the swing-tilt blend it walks
+  the whole ladder; config/walk2014.yaml has the figures).
 * COM_OFFSET grows with the forward step speed (``com_offset_forward_gain_s``,
   not in rUNSWift; it changes over each step on the smooth profile).
 * pressure filter G(s) = ω_c / (s + ω_c) on each FSR cell
