@@ -36,7 +36,9 @@ period_average_weight: 0.3    # weight of the newest period in that running mean
 lateral_stride_period: nominal  # nominal: the sideward stride per cycle is vy x 2T (rUNSWift); measured: vy x 2 x that
                               # running mean (as lipm3d.yaml's key). OPTION, off (measured, batch 20 s from t = 0, issue 8
                               # part W): it walks 0.05-0.10 m/s sideward but falls at 0.1043, 0.11, 0.12 and 0.125 m/s, which
-                              # the default walks (8.94 cm/s at 0.1043)
+                              # the default walks (8.94 cm/s at 0.1043). Part V, with k_ankle_pitch +0.02 and the blend:
+                              # no fall 0.05-0.125 m/s, 11.00 cm/s at 0.1043, push mean 0.27 s. Only read when
+                              # body_spans_measured_period is false (that key strides sideward over the mean too)
 body_spans_measured_period: true  # true: the body's forward profile runs over that running mean (clipped to [T, 3T]) and the
                               # stride (forward and sideward) is speed x it; the swing sole still lands at T (see
                               # walk2014.py). DEFAULT since issue 8 part V, measured (batch 20 s from t = 0, DS6 servos,
