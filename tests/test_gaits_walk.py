@@ -73,9 +73,10 @@ def test_lipm_swing_offset_at_step_duration_0_2s():
 # the 20 s run; Walk2014 at 4.6 s (the new support foot tipped onto its heel at every late FSR switch
 # and pivoted in yaw), later at 17.50 s (its gyro ankle feedback had the sign that anti-damps the
 # sagittal sway; issue 8 part K), so it runs the thesis's whole 20 s. Minimum speeds: 3D-LIPM the
-# thesis's 32.50 cm/s; Walk2014 does not reach its 32.77 (batch 20 s: 30.46 cm/s with the swing-tilt
-# blend, issue 8 p8j; 28.70 without; its steps last T + the pressure filter's lag while it strides
-# v T), so what it walks less 2.5 %.
+# thesis's 32.50 cm/s; Walk2014 what it walks less 2.5 %: 34.66 cm/s (batch 20 s) since issue 8
+# part V strides over the measured step period (body_spans_measured_period), above the thesis's
+# 32.77; 30.46 with the stride v T (its steps last T + the pressure filter's lag), which this bound
+# rejects; 28.70 without the swing-tilt blend.
 THESIS_FORWARD = {"lipm3d": (0.325, 0.325, 8.0), "walk2014": (0.3277, 0.338, 20.0)}
 
 
