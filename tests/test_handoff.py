@@ -72,7 +72,7 @@ def test_per_gait_virtual_model_defaults():
     """issue 8 item 2's measured choice: 3D-LIPM takes the hand-off (its closed loop from the
     observed CoM); ZMP preview takes it too, folded into its model, together with the swing blend
     that removes the touch-down vault (p8x; without the blend the hand-off had no margin);
-    Walk2014 (its push rejection suffers) keeps the local pull-back. The gait's fold and the
+    Walk2014 (its push rejection suffers) keeps the local pull-back, with the swing blend (part J). The gait's fold and the
     stabilizer's model go together (else virt_acc is counted twice or not at all)."""
     from nao_gait_nodes.gaits.footsteps import load_config
     from nao_gait_nodes.control.stabilizer import Stabilizer
@@ -80,8 +80,9 @@ def test_per_gait_virtual_model_defaults():
     want = {"lipm3d": True, "zmp_preview": True, "walk2014": False, "": False}
     for gait, handoff in want.items():
         assert Stabilizer({"gait": gait})._handoff is handoff, gait
-    assert Stabilizer({"gait": "zmp_preview"})._blend_h == 0.02
-    for gait in ("lipm3d", "walk2014", ""):
+    for gait in ("zmp_preview", "walk2014"):       # Walk2014 takes the blend too (issue 8 part J)
+        assert Stabilizer({"gait": gait})._blend_h == 0.02, gait
+    for gait in ("lipm3d", ""):
         assert Stabilizer({"gait": gait})._blend_h is None, gait
     assert Stabilizer({"gait": "lipm3d", "virtual_model": "local"})._handoff is False
 
