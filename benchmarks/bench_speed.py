@@ -20,6 +20,9 @@ Baseline: raw ``mujoco.mj_step`` of nao_v6.xml at 0.5 ms (the physical limit of 
   --graph-seconds: the loop's real-time factor from the first sample (the bridge's log).
 * ``realtime``: ``ros_ws/run.sh --realtime --fast-streams`` at factor 1 for --realtime-seconds:
   deadline misses (5 ms cycles ending more than 5 ms after their wall deadline) and falls.
+  ``--realtime-ab NAME:=VALUE`` (repeatable) runs it also with that bridge parameter
+  (``run.sh --bridge-param``), alternating with the default over ``--rounds`` rounds: a
+  same-run A/B (e.g. ``fast_streams_reliable:=false``, ``clock_every_step:=false``).
 
 ``graph`` and ``realtime`` also give each node's CPU seconds (utime + stime of its process, all
 threads, start-up included, sampled from /proc every 0.2 s): a shared machine's load stretches
@@ -228,13 +231,15 @@ def bench_graph(sim_s: float, rows: list, tmp: Path) -> None:
                  + ("no fall" if "no fall" in out else "FELL or failed: see run.sh output") + "; " + cpu_note(cpu)))
 
 
-def bench_realtime(sim_s: float, rows: list, tmp: Path) -> None:
-    log, out, cpu = run_sh(["--realtime", "--fast-streams", "--duration", str(sim_s)], tmp)
+def bench_realtime(sim_s: float, rows: list, tmp: Path, bridge_param: str = "") -> None:
+    extra = ["--bridge-param", bridge_param] if bridge_param else []
+    log, out, cpu = run_sh(["--realtime", "--fast-streams", "--duration", str(sim_s), *extra], tmp)
     m = re.search(r"deadline misses (\d+)", log)
     rtf = re.search(r"loop sim/wall ([0-9.]+)", log)
     cycles = int(round(sim_s / 0.005))
     fell = "no fall" not in out
-    rows.append((f"realtime graph x1, all 0.5 ms streams, {sim_s:g} s", float(rtf.group(1)) if rtf else float("nan"),
+    rows.append((f"realtime graph x1, all 0.5 ms streams, {sim_s:g} s" + (f", {bridge_param}" if bridge_param else ""),
+                 float(rtf.group(1)) if rtf else float("nan"),
                  float("nan"), f"deadline misses {m.group(1) if m else '?'} of {cycles} cycles; "
                  + ("FELL (see bag_report)" if fell else "no fall") + "; " + cpu_note(cpu)))
 
@@ -246,6 +251,9 @@ def main(argv=None) -> int:
     ap.add_argument("--graph-seconds", type=float, default=4.0)
     ap.add_argument("--realtime-seconds", type=float, default=60.0)
     ap.add_argument("--skip", default="", help="comma-separated: batch,thesis,executor,bridge,graph,realtime")
+    ap.add_argument("--realtime-ab", action="append", default=[], metavar="NAME:=VALUE",
+                    help="also run the realtime row with this bridge parameter (repeatable), alternating")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of the realtime row (with --realtime-ab)")
     a = ap.parse_args(argv)
     skip = set(filter(None, a.skip.split(",")))
     os.environ.setdefault("BENCH_DOMAIN_ID", os.environ.get("ROS_DOMAIN_ID", "91"))
@@ -258,7 +266,8 @@ def main(argv=None) -> int:
                  ("executor", lambda: bench_executor(a.thesis_seconds, rows)),
                  ("bridge", lambda: bench_bridge(a.sim_seconds, raw, rows)),
                  ("graph", lambda: bench_graph(a.graph_seconds, rows, Path(tmp))),
-                 ("realtime", lambda: bench_realtime(a.realtime_seconds, rows, Path(tmp)))]
+                 ("realtime", lambda: [bench_realtime(a.realtime_seconds, rows, Path(tmp), v)
+                                       for _ in range(a.rounds) for v in ["", *a.realtime_ab]])]
         for name, fn in steps:
             if name not in skip:
                 print(f"# {name} ...", file=sys.stderr, flush=True)

@@ -22,6 +22,8 @@ Usage: ros_ws/run.sh [options]
                      holds the robot in a safe stand, see README "Reliability")
   --bag DIR          bag directory to create (default bags/runs/<time>_<gait>)
   --fast-streams     also record the 0.5 ms streams (large bags)
+  --bridge-param P   an extra bridge parameter NAME:=VALUE (repeatable), e.g.
+                     fast_streams_reliable:=false or clock_every_step:=false (README Speed, part Q)
   -h, --help         this help
 
 Exit status: 0 when the run finished and the bag was written (also when a node had to be
@@ -31,10 +33,10 @@ USAGE
 }
 
 gait=zmp_preview; vx=0.1; vy=0.0; wz=0.0; duration=10; push_at=""; push_force="0,10,0"
-mode=lockstep; rtf=1.0; bag=""; fast=false; push_force_set=""; rtf_set=""
+mode=lockstep; rtf=1.0; bag=""; fast=false; push_force_set=""; rtf_set=""; bridge_extra=""
 while [ $# -gt 0 ]; do
   case "$1" in
-    --gait|--vx|--vy|--wz|--duration|--push-at|--push-force|--rtf|--bag)
+    --gait|--vx|--vy|--wz|--duration|--push-at|--push-force|--rtf|--bag|--bridge-param)
       [ $# -ge 2 ] || { echo "run.sh: $1 needs a value (see --help)" >&2; exit 2; } ;;
   esac
   case "$1" in
@@ -50,6 +52,9 @@ while [ $# -gt 0 ]; do
     --rtf) rtf="$2"; rtf_set=1; shift 2 ;;
     --bag) bag="$2"; shift 2 ;;
     --fast-streams) fast=true; shift ;;
+    --bridge-param)
+      [[ "$2" =~ ^[a-z_]+:=[^[:space:]]+$ ]] || { echo "run.sh: --bridge-param must be NAME:=VALUE, got '$2'" >&2; exit 2; }
+      bridge_extra+=" -p $2"; shift 2 ;;
     *) echo "run.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
@@ -83,6 +88,7 @@ fi
 bridge+=" -p controller:=nao_gait_nodes.control.stabilizer:Stabilizer -p controller_gait:=$gait"
 bridge+=" -p lockstep_wait_topic:=/gait/reference -p publish_fast_streams:=$fast"
 bridge+=" -p start_when_subscribed:=/clock,/ground_truth/odom,/ground_truth/com,/joint_states_5ms,/stabilizer/state"
+bridge+="$bridge_extra"
 if [ -n "$push_at" ]; then
   bridge+=" -p push_at_s:=$(f "$push_at") -p push_force_N:=[$(f "$fx"),$(f "$fy"),$(f "$fz")]"
 fi

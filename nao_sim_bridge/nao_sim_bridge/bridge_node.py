@@ -132,13 +132,19 @@ class BridgeNode(Node):
 
         # publishers -------------------------------------------------------
         self.pub = {}
+
+        def publisher(name):
+            # the 0.5 ms streams best-effort where asked (an option; the contract has them reliable)
+            fast = contract.topic(name).qos == contract.FAST_SENSOR_QOS
+            return contract_publisher(self, name, None if fast and p["fast_streams_reliable"] or not fast
+                                      else False)
         for tag in contract.RATE_TAGS:
             for base in ("/joint_states", "/sensors/imu", "/sensors/fsr/left",
                          "/sensors/fsr/right", "/sensors/fsr/cells"):
-                self.pub[base + tag] = contract_publisher(self, base + tag)
+                self.pub[base + tag] = publisher(base + tag)
         for name in ("/clock", "/controller/joint_targets", "/ground_truth/odom",
                      "/ground_truth/com", "/events", "/diagnostics"):
-            self.pub[name] = contract_publisher(self, name)
+            self.pub[name] = publisher(name)
         # a model-based controller (the stabilizer) reports its desired-model correction to the
         # state manager every 5 ms (Honda §II: prediction from the controller's newest state)
         # The plugin names the module that encodes its messages (bridge_core.controller_codec), so
@@ -524,10 +530,14 @@ class BridgeNode(Node):
         boundary, wait for the tier's answer before the next physics step."""
         ns = self.core.step_index * self._dt_ns
         stamp = divmod(ns, 1_000_000_000)          # (sec, nanosec) of builtin_interfaces/Time
-        self.t_clock.set_stamp(*stamp, path="clock")
-        self._publish("/clock", self.t_clock.bytes())
         if not due:
+            if self.p["clock_every_step"]:
+                self.t_clock.set_stamp(*stamp, path="clock")
+                self._publish("/clock", self.t_clock.bytes())
             return
+        if self.p["clock_every_step"] or "_5ms" in due:
+            self.t_clock.set_stamp(*stamp, path="clock")
+            self._publish("/clock", self.t_clock.bytes())
         self._publish_sample(due, ns, stamp)
         if "_5ms" in due:
             self._publish_ground_truth(stamp)

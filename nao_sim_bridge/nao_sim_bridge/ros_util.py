@@ -3,7 +3,7 @@ plain-data contract onto rclpy objects)."""
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Dict, Optional, Tuple
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -31,10 +31,12 @@ def qos_profile(qos: Qos) -> QoSProfile:
     )
 
 
-def contract_publisher(node, name: str):
-    """A publisher for contract topic ``name`` with its type and QoS."""
+def contract_publisher(node, name: str, reliable: Optional[bool] = None):
+    """A publisher for contract topic ``name`` with its type and QoS (``reliable``: override the
+    contract's reliability, e.g. the bridge's ``fast_streams_reliable`` option)."""
     t: Topic = topic(name)
-    return node.create_publisher(msg_class(t.type), t.node_name, qos_profile(t.qos))
+    qos = t.qos if reliable is None else replace(t.qos, reliable=reliable)
+    return node.create_publisher(msg_class(t.type), t.node_name, qos_profile(qos))
 
 
 def contract_subscription(node, name: str, callback, raw: bool = False):

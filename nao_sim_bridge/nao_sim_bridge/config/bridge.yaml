@@ -42,6 +42,12 @@
     push_point_m: ""              # where the scripted push acts: "x,y,z" in push_body's frame [m] ("" = its CoM)
     publish_tf: true              # publish /tf every 20 ms where tf2_msgs is installed (else the recorder derives it)
     publish_fast_streams: true    # publish the 0.5 ms copies (false: only 5 ms / 20 ms and /clock)
+    fast_streams_reliable: true   # the 0.5 ms streams (unsuffixed sensor copies, /controller/joint_targets,
+                                  # /clock) as the contract has them, reliable; false = best-effort (a
+                                  # reliable reader then does not match; the recorder adapts to the offer).
+                                  # Measured (README Speed, part Q): no clear CPU win, so an option only
+    clock_every_step: true        # /clock at every physics step (0.5 ms); false = only at the 5 ms cycles
+                                  # (no node of the graph reads /clock; bags then hold 10x fewer /clock)
     clamp_out_of_range: true      # joint targets outside the range: clamp (true) or reject (false)
     start_when_subscribed: ""     # comma-separated topics that must have a subscriber before the first
                                   # sample is published (e.g. a recorder's), "" = start at once
