@@ -74,6 +74,8 @@ class Qos:
 SENSOR_QOS = Qos(depth=100, reliable=True)     # lockstep must not drop samples
 #: The 0.5 ms streams: a reliable writer resends only what is still in its history, so under
 #: CPU starvation a 100-deep history (50 ms at 2 kHz) loses samples; 2000 = 1 s of them.
+#: The bridge's ``fast_streams_reliable:=false`` offers them best-effort instead (a third less bridge
+#: CPU, but the recorder then lost 0.04-9.7 % of them in the realtime graph: README Speed, part Q).
 FAST_SENSOR_QOS = Qos(depth=2000, reliable=True)
 COMMAND_QOS = Qos(depth=10, reliable=True)
 LATCHED_QOS = Qos(depth=1, reliable=True, transient_local=True)
