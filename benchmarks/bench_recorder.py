@@ -176,7 +176,9 @@ def main(argv=None) -> int:
     ap.add_argument("--sources", default="synthetic,bridge")
     ap.add_argument("--domain", type=int, default=150, help="first ROS_DOMAIN_ID used")
     ap.add_argument("--variants", default="", help="comma-separated, bridge source only: "
-                    + ",".join(VARIANTS) + " (see above); '' = the source x executor table")
+                    + ",".join(VARIANTS) + " (best_effort: bridge fast_streams_reliable:=false; clock_5ms: "
+                    "clock_every_step:=false; no_zstd / no_tf: recorder compression none / derive_tf "
+                    "false), alternated over --rounds; '' = the source x executor table")
     ap.add_argument("--rounds", type=int, default=1, help="--variants: alternate them this many times")
     a = ap.parse_args(argv)
     rows = []

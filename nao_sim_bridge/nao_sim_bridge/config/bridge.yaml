@@ -45,7 +45,8 @@
     fast_streams_reliable: true   # the 0.5 ms streams (unsuffixed sensor copies, /controller/joint_targets,
                                   # /clock) as the contract has them, reliable; false = best-effort (a
                                   # reliable reader then does not match; the recorder adapts to the offer).
-                                  # Measured (README Speed, part Q): no clear CPU win, so an option only
+                                  # Measured (README Speed, part Q): a third less bridge CPU, but the
+                                  # recorder lost 0.04-9.7 % of those samples in the realtime graph
     clock_every_step: true        # /clock at every physics step (0.5 ms); false = only at the 5 ms cycles
                                   # (no node of the graph reads /clock; bags then hold 10x fewer /clock)
     clamp_out_of_range: true      # joint targets outside the range: clamp (true) or reject (false)
