@@ -3,6 +3,7 @@
 case is refused before a run starts (run.sh before it sets up the venv or starts a node)."""
 import os
 import subprocess
+import ast
 import json
 import sys
 from pathlib import Path
@@ -89,6 +90,8 @@ def test_batch_cli_prints_the_report_run_sh_prints():
     assert lines[3].startswith("CoM swinging offset: ")
     assert lines[4].startswith("servo saturation") and lines[4].endswith("[servo model ds6]")
     assert lines[5].startswith("thermal: ") and lines[6].startswith("elapse time: ")
+    last = ast.literal_eval(lines[-1])          # the figures' dict stays the last line, as before
+    assert last["fallen"] is None and last["sim_s"] > 2.4 and last["speed_mps"] > 0
 
 
 def test_batch_help_prints_the_configured_defaults():

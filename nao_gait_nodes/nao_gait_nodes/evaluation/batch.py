@@ -293,9 +293,10 @@ def main(argv=None) -> int:
     log = run_scenario(sc, cfg)
     from nao_gait_nodes.evaluation.scenarios import default_step_duration, servo_lines_of_log
     T = default_step_duration(a.gait)          # the gait's own T, as bag_report --gait
+    summary = metrics.summary(log, step_duration_s=T)
     if a.json:
         import json
-        print(json.dumps(metrics.summary(log, step_duration_s=T), default=float))
+        print(json.dumps(summary, default=float))
         return 0
     r = dict(metrics.run_figures(log.t, log.torso_pos, log.torso_rpy, log.com, log.command, T),
              sim_s=log.sim_s, fell=log.fallen is not None, fall_time_s=log.fallen, pushes=int("push" in sc),
@@ -305,6 +306,7 @@ def main(argv=None) -> int:
         print(line)
     print(f"elapse time: {log.wall_s:.1f} s wall for {log.sim_s:.2f} s of sim time (real-time factor "
           f"{log.sim_s / log.wall_s:.2f})" if log.wall_s > 0 else "elapse time: —")
+    print(summary)      # last line: the figures as the runner printed them before (scripts parse it)
     return 0
 
 
