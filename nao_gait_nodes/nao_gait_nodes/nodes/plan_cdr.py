@@ -62,29 +62,40 @@ class _Template:
                         setattr(v, a, _marker(k))
                         k += 1
         blob = serialize_message(msg)
-        if blob[:2] != b"\x00\x01":
-            raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
-        # every float64 sits at an 8-aligned offset of the data after the 4-byte encapsulation
-        words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
-        where: Dict[int, int] = {}
-        for j, w in enumerate(words.tolist()):
-            where.setdefault(w, j)
-        bits = [struct.unpack("<Q", struct.pack("<d", _marker(j)))[0] for j in range(k)]
-        if any(b not in where for b in bits):
-            raise ValueError("plan_cdr: a float64 field of the plan layout was not found")
-        self.index = np.array([where[b] for b in bits], dtype=np.intp)
+        self.index = _marker_index(blob, k, "plan layout")
         self.stamp_off = _find_stamp(blob, struct.pack("<iI", *_STAMP_MARK))
         self.dur_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + i, 0x0E000000 + i)) for i in range(n)]
-        buf = bytearray(blob)
-        mask = _data_bytes(msg)
-        buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
-        for i, used in enumerate(mask):
-            if not used:
-                buf[4 + i] = 0
-        del buf[4 + len(mask):]
-        self.buf = buf
-        self.f64 = np.frombuffer(self.buf, dtype="<f8", offset=4, count=(len(self.buf) - 4) // 8)
+        self.buf, self.f64 = _wire_buffer(blob, msg)
         self.values = np.zeros((n, _PER_POINT))
+
+
+def _marker_index(blob: bytes, count: int, what: str) -> np.ndarray:
+    """The float64 word index (after the 4-byte encapsulation) of each of the markers
+    ``_marker(0 .. count - 1)`` in a serialized template message: every float64 sits at an
+    8-aligned offset of the data, so the markers are found as whole words."""
+    if blob[:2] != b"\x00\x01":
+        raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
+    words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
+    where: Dict[int, int] = {}
+    for j, w in enumerate(words.tolist()):
+        where.setdefault(w, j)
+    bits = [struct.unpack("<Q", struct.pack("<d", _marker(j)))[0] for j in range(count)]
+    if any(b not in where for b in bits):
+        raise ValueError(f"plan_cdr: a float64 field of the {what} was not found")
+    return np.array([where[b] for b in bits], dtype=np.intp)
+
+
+def _wire_buffer(blob: bytes, msg):
+    """The template's bytes as Fast DDS puts them on the wire (options 0, padding zeroed, no
+    trailing padding) and a float64 view of them: (bytearray, ndarray)."""
+    buf = bytearray(blob)
+    mask = _data_bytes(msg)
+    buf[2:4] = b"\x00\x00"
+    for i, used in enumerate(mask):
+        if not used:
+            buf[4 + i] = 0
+    del buf[4 + len(mask):]
+    return buf, np.frombuffer(buf, dtype="<f8", offset=4, count=(len(buf) - 4) // 8)
 
 
 def _find_stamp(blob: bytes, pattern: bytes) -> int:
@@ -182,27 +193,10 @@ class MarkedTemplate:
         for j, tm in enumerate(times):
             tm.sec, tm.nanosec = 0x1A000000 + j, 0x0E000000 + j
         blob = serialize_message(msg)
-        if blob[:2] != b"\x00\x01":
-            raise ValueError("plan_cdr: expected little-endian CDR (encapsulation 0x0001)")
-        words = np.frombuffer(blob, dtype="<u8", offset=4, count=(len(blob) - 4) // 8)
-        where: Dict[int, int] = {}
-        for j, w in enumerate(words.tolist()):
-            where.setdefault(w, j)
-        bits = [struct.unpack("<Q", struct.pack("<d", _marker(k)))[0] for k in range(len(fields))]
-        if any(b not in where for b in bits):
-            raise ValueError("plan_cdr: a float64 field of the layout was not found")
-        self.index = np.array([where[b] for b in bits], dtype=np.intp)
+        self.index = _marker_index(blob, len(fields), "layout")
         self.time_off = [_find_stamp(blob, struct.pack("<iI", 0x1A000000 + j, 0x0E000000 + j))
                          for j in range(len(times))]
-        buf = bytearray(blob)
-        mask = _data_bytes(msg)
-        buf[2:4] = b"\x00\x00"                     # as the CDR templates: what Fast DDS puts on the wire
-        for i, used in enumerate(mask):
-            if not used:
-                buf[4 + i] = 0
-        del buf[4 + len(mask):]
-        self.buf = buf
-        self.f64 = np.frombuffer(self.buf, dtype="<f8", offset=4, count=(len(self.buf) - 4) // 8)
+        self.buf, self.f64 = _wire_buffer(blob, msg)
 
     def bytes(self, values, times=()) -> bytes:
         """``values``: the float64 fields in ``fields`` order; ``times``: (sec, nanosec) pairs."""
