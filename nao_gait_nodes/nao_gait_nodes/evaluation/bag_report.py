@@ -104,13 +104,10 @@ def report(bag_dir: str, command, step_duration_s: float = 0.5 * metrics.THESIS_
     """The run's figures (metrics.py). command: (vx, vy[, wz]); step_duration_s: the nominal step,
     whose cycle (2 x) the measured one is checked against (the thesis's 0.2 s by default)."""
     gt = read_ground_truth(bag_dir)
-    cmd = np.zeros(3)
-    c = np.asarray(command, dtype=float).reshape(-1)
-    cmd[:len(c)] = c
     out = {"sim_s": float(gt["t"][-1] - gt["t"][0])}
     falls = [e for e in gt["events"] if e.name == "fall"]
     out["fell"] = bool(falls)
-    out.update(metrics.run_figures(gt["t"], gt["torso_pos"], gt["torso_rpy"], gt["com"], cmd, step_duration_s))
+    out.update(metrics.run_figures(gt["t"], gt["torso_pos"], gt["torso_rpy"], gt["com"], command, step_duration_s))
     out["pushes"] = sum(1 for e in gt["events"] if e.name == "push")
     out["servo_lines"] = servo_lines(bag_dir)
     return out

@@ -443,16 +443,14 @@ def summary(log, step_duration_s: Optional[float] = None) -> dict:
     """Walking speed, drift, CoM swing per measured cycle and fall for a WalkLog of a constant command."""
     out = {"fallen": log.fallen, "sim_s": log.sim_s, "wall_s": log.wall_s,
            "real_time_factor": log.sim_s / log.wall_s if log.wall_s > 0 else float("nan")}
-    moving = np.hypot(*log.command[:2]) > 0
+    T = step_duration_s if step_duration_s else 0.5 * THESIS_CYCLE_S
     out["speed_mps"] = None
-    if moving:
-        try:
-            out["speed_mps"] = walking_speed(log.t, log.torso_pos, log.command)
-        except ValueError:        # too short (e.g. it fell early): no steady window
-            pass
     if len(log.t) > 1:
-        out.update(drift(log.t, log.torso_pos, log.torso_rpy, log.command))
-    sw = com_swing_per_cycle(log.t, log.com, log.command if moving else (1.0, 0.0),
-                             nominal_cycle_s=2 * step_duration_s if step_duration_s else THESIS_CYCLE_S)
+        f = run_figures(log.t, log.torso_pos, log.torso_rpy, log.com, log.command, T)
+        out["speed_mps"] = f.pop("speed_mps", None)
+        sw = f.pop("swing")
+        out.update(f)                                  # the drift keys
+    else:
+        sw = com_swing_per_cycle(log.t, log.com, nominal_cycle_s=2 * T)   # no cycle: the empty figure
     out.update({f"swing_{k}": v for k, v in sw.items()})
     return out
