@@ -126,6 +126,7 @@ class BridgeNode(Node):
                                clamp_out_of_range=p["clamp_out_of_range"], limits=self.limits,
                                tier_loss_s=p["tier_loss_timeout_s"] if p["mode"] == "realtime" else 0.0)
         self._dt_ns = int(round(self.sim.dt * 1e9))
+        self._clock_every_step = bool(p["clock_every_step"])     # read once: publish_due runs every 0.5 ms
         if p["push_at_s"] >= 0:
             self.core.schedule_push(p["push_at_s"], p["push_body"], p["push_force_N"],
                                     parse_push_point(p["push_point_m"]))
@@ -136,8 +137,7 @@ class BridgeNode(Node):
         def publisher(name):
             # the 0.5 ms streams best-effort where asked (an option; the contract has them reliable)
             fast = contract.topic(name).qos == contract.FAST_SENSOR_QOS
-            return contract_publisher(self, name, None if fast and p["fast_streams_reliable"] or not fast
-                                      else False)
+            return contract_publisher(self, name, False if fast and not p["fast_streams_reliable"] else None)
         for tag in contract.RATE_TAGS:
             for base in ("/joint_states", "/sensors/imu", "/sensors/fsr/left",
                          "/sensors/fsr/right", "/sensors/fsr/cells"):
@@ -530,14 +530,11 @@ class BridgeNode(Node):
         boundary, wait for the tier's answer before the next physics step."""
         ns = self.core.step_index * self._dt_ns
         stamp = divmod(ns, 1_000_000_000)          # (sec, nanosec) of builtin_interfaces/Time
-        if not due:
-            if self.p["clock_every_step"]:
-                self.t_clock.set_stamp(*stamp, path="clock")
-                self._publish("/clock", self.t_clock.bytes())
-            return
-        if self.p["clock_every_step"] or "_5ms" in due:
+        if self._clock_every_step or "_5ms" in due:
             self.t_clock.set_stamp(*stamp, path="clock")
             self._publish("/clock", self.t_clock.bytes())
+        if not due:
+            return
         self._publish_sample(due, ns, stamp)
         if "_5ms" in due:
             self._publish_ground_truth(stamp)
