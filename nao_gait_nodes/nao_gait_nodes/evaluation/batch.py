@@ -254,7 +254,7 @@ def main(argv=None) -> int:
                     help="simulation override (nao_sim_bridge config/sim.yaml), e.g. --sim-set "
                          "contact.torsional_friction_m=0.05 (repeatable)")
     ap.add_argument("--json", action="store_true",
-                    help="print the figures as one JSON object (metrics.summary) instead of the report's lines")
+                    help="print only the figures, as one JSON object (metrics.summary), without the report's lines")
     a = ap.parse_args(argv)
     if a.gait not in registered_gaits() and ":" not in a.gait:
         ap.error(f"unknown gait {a.gait!r}; choose one of {', '.join(sorted(registered_gaits()))}")
