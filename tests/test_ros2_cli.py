@@ -259,7 +259,9 @@ def test_echo_adapts_to_a_latched_publisher(cli_env, procs):
     r = ros2("topic", "echo", "/latched", "--once", "--timeout", "20")
     assert r.returncode == 0, r.stderr
     assert r.stdout == "data: latched\n---\n"
-    r = ros2("topic", "echo", "/latched", "--once", "--timeout", "3",
+    # 10 s: long enough for discovery on a loaded machine (with 3 s the fallback once found no
+    # publisher at all and exited 1, "no publisher of /latched", a different path than this checks)
+    r = ros2("topic", "echo", "/latched", "--once", "--timeout", "10",
              "--qos-durability", "volatile")
     # nothing reaches a volatile reader; like ros2cli, the timeout then ends it with status 0
     assert r.returncode == 0 and r.stdout == "", (r.returncode, r.stdout)
