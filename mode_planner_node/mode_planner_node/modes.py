@@ -276,22 +276,30 @@ def footstep_box(support: Step, nominal: np.ndarray, side: int, lim: ModeLimits)
     return lo, hi
 
 
+_ZERO_SHIFT = np.zeros(2)
+_ZERO_SHIFT.flags.writeable = False
+
+
 def with_poses(steps: List[Step], poses: dict, durations: dict, cfg: dict) -> List[Step]:
     """A copy of ``steps`` with step i's pose / duration replaced (later steps re-timed and their
     ZMP start points and, for the cyclic steps, poses shifted along with the modified one)."""
     zoff = np.array([float(cfg["zmp_offset_x_m"]), 0.0])
     out = []
-    shift = np.zeros(2)
+    shift = _ZERO_SHIFT
+    prev = None
     for i, s in enumerate(steps):
-        t0 = out[-1].t_end if out else s.t_start
         T = durations.get(i, s.T)
         if i in poses:
             shift = np.asarray(poses[i], float) - s.pose
             pose = np.asarray(poses[i], float)
         else:
             pose = s.pose + shift if i > 0 else s.pose
-        zf = out[-1].pose + zoff if out else s.zmp_from
+        if prev is None:
+            t0, zf = s.t_start, s.zmp_from
+        else:
+            t0, zf = prev.t_start + prev.T, prev.pose + zoff
         # Step(...) rather than dataclasses.replace: the same fields, a third of the cost (~10 % of a
         # planner cycle went to replace's field introspection)
-        out.append(Step(side=s.side, pose=pose, t_start=t0, T=T, mode=s.mode, zmp_from=zf, ds_ratio=s.ds_ratio))
+        prev = Step(side=s.side, pose=pose, t_start=t0, T=T, mode=s.mode, zmp_from=zf, ds_ratio=s.ds_ratio)
+        out.append(prev)
     return out

@@ -39,6 +39,9 @@ class PlannerContext:
     limits: dict
     flywheel: Flywheel
     sole_box: np.ndarray = None     # planner_jit.sole_box of the sole (the timeline kernel's foot_box offsets)
+    # the constant-height pendulums' (A, B, cyclic factors) across cycles (_Problem._pendulum): a function
+    # of (height, height acceleration, samples) alone, so every cycle's candidates reuse them
+    pendulum_cache: dict = field(default_factory=dict)
 
     @classmethod
     def build(cls, config: Optional[dict] = None) -> "PlannerContext":
@@ -183,6 +186,8 @@ class _Problem:
         # (Flywheel.distribute_with_return, issue 9 part G: the NumPy code)
         self._jit = self._cache is not None and planner_jit.ENABLED and ctx.flywheel.return_hz is None
         self._costs, self._parts = {}, {}       # within-cycle memo of evaluated candidates
+        self._wheel = (planner_jit.wheel_args(ctx.flywheel, self.dt, inp.theta0, inp.theta_d0) if self._jit
+                       else None)           # the kernels' flywheel arguments (the cycle's)
 
     def _skeleton(self, steps):
         """The timeline's pose-free part (modes.timeline_skeleton; its kernel, planner_jit), cached
@@ -199,22 +204,34 @@ class _Problem:
 
     def _pendulum(self, z, z_dd, m, g, k_c0, k_ce):
         """(A, B, cyclic factors) of eq. (5) for this height profile, cached within the cycle; a
-        constant profile (every approximate-model candidate) shares its factors across timings
-        (cyclic_gait.ConstantPendulumFactors)."""
+        constant profile (every approximate-model candidate, walking at z0) shares its factors across
+        timings (cyclic_gait.ConstantPendulumFactors) and across cycles (PlannerContext.pendulum_cache:
+        they depend on the height, its acceleration and the sample count alone; at most
+        ``pendulum_cache_entries`` kept, then it starts afresh)."""
         if self._cache is None:
             A, B = discretize(z, z_dd, m, self.dt, g)
             return A, B, None
         key = (z.tobytes(), z_dd.tobytes())
         hit = self._cache.get(key)
         if hit is None:
-            A, B = discretize(z, z_dd, m, self.dt, g)
-            const = None
-            if np.all(z == z[0]) and np.all(z_dd == z_dd[0]):
-                ckey = ("constant pendulum", z[:1].tobytes(), z_dd[:1].tobytes())
-                const = self._cache.get(ckey)
-                if const is None:
-                    const = self._cache[ckey] = ConstantPendulumFactors(A, B)
-            hit = self._cache[key] = (A, B, {}, const)
+            shared = self.ctx.pendulum_cache if (len(z) and np.all(z == z[0]) and np.all(z_dd == z_dd[0])) else None
+            if shared is not None:
+                hit = shared.get(key)
+            if hit is None:
+                A, B = discretize(z, z_dd, m, self.dt, g)
+                const = None
+                if shared is not None:
+                    if len(shared) >= int(self.ctx.cfg["pendulum_cache_entries"]):
+                        shared.clear()
+                    ckey = ("constant pendulum", z[:1].tobytes(), z_dd[:1].tobytes())
+                    const = shared.get(ckey)
+                    if const is None:
+                        const = shared[ckey] = ConstantPendulumFactors(A, B)
+                    A.flags.writeable = B.flags.writeable = False     # shared by later cycles: never written
+                hit = (A, B, {}, const)
+                if shared is not None:
+                    shared[key] = hit
+            self._cache[key] = hit
         A, B, fac, const = hit
         f = fac.get((k_c0, k_ce))
         if f is None:
@@ -282,7 +299,7 @@ class _Problem:
         else:       # eqs. 10-19 after eq. (9)'s products in one kernel (planner_jit.cyclic_cost): same numbers
             Js, sol, tau_gr, p_gr, tau_w, theta, theta_d = planner_jit.cyclic_cost(
                 tm, tau_des, steps[2].pose, steps[4].pose, ctx.flywheel, self.dt, inp.theta0, inp.theta_d0,
-                lo, hi, m, g)
+                lo, hi, m, g, wheel=self._wheel)
             J = float(Js[0])
         out = J, dict(tl=tl, A=tm.A, B=tm.B, sol=sol, tau_gr=tau_gr, p_gr=p_gr, tau_w=tau_w, theta=theta,
                       theta_d=theta_d, z=tm.z, z_dd=tm.z_dd, k_c0=tm.k_c0)
@@ -338,7 +355,7 @@ class _Problem:
         s_c0 = np.array([c[2].pose for c in candidates])
         s_ce = np.array([c[4].pose for c in candidates])
         J = planner_jit.cyclic_cost(tm, tau_des, s_c0, s_ce, ctx.flywheel, self.dt, inp.theta0, inp.theta_d0,
-                                    lo, hi, m, g)[0]
+                                    lo, hi, m, g, wheel=self._wheel, parts=False)[0]
         for steps, Jc in zip(candidates, J):
             memo = self._memo(steps, approx)
             if memo is not None:
@@ -369,8 +386,7 @@ class _Timing:
     zmp_torque: np.ndarray          # (n, 1): tau_des = this * p_des
     box_from: Optional[np.ndarray]  # approximate model: the sample whose support box each sample uses
     cached: bool                    # within the cycle cache (else built for one candidate)
-    jit_args: Optional[tuple] = None    # planner_jit.cyclic_cost's per-timing arguments (filled there)
-    jit_wheel: Optional[tuple] = None
+    jit_args: Optional[tuple] = None    # planner_jit.timing_args (the kernels' per-timing arguments)
 
     def model_boxes(self, lo, hi):
         """The support boxes (..., n, 2) of the model: the timeline's, or for the approximate model
@@ -403,13 +419,22 @@ class _Timing:
         A, B, fac = pb._pendulum(z, z_dd, m, g, k_c0, k_ce)
         if fac is None:
             fac = cyclic_factors(A, B, k_c0, k_ce)
-        tau_virt = np.zeros((n, 2))
-        tau_virt[:min(pb.n_virt, k_c0)] = pb.tau_virt_vec
-        tmpl = template_torque(contact, z_dd, m, g, k_c0, float(cfg["template_single_support_weight"]))
+        w_single = float(cfg["template_single_support_weight"])
+        if pb._jit:         # template torque, eq. (3)'s factor, eq. (15)'s m (g + z_dd) and the held tau_virt
+            tmpl, zmp_t, f_z, air, tau_virt = planner_jit.timing_terms(contact, z_dd, m, g, k_c0, w_single,
+                                                                       pb.n_virt, pb.tau_virt_vec)
+        else:
+            tau_virt = np.zeros((n, 2))
+            tau_virt[:min(pb.n_virt, k_c0)] = pb.tau_virt_vec
+            tmpl = template_torque(contact, z_dd, m, g, k_c0, w_single)
+            zmp_t = zmp_torque_factor(m, g, z_dd)
         terms = target_gait_terms(fac, inp.x0, tau_virt, tmpl, k_c0)
-        return cls(sk=sk, n=n, k_c0=k_c0, k_ce=k_ce, z=z, z_dd=z_dd, contact=contact, A=A, B=B, fac=fac,
-                   tmpl=tmpl, tau_virt=tau_virt, terms=terms, zmp_torque=zmp_torque_factor(m, g, z_dd),
-                   box_from=box_from, cached=skeleton is not None)
+        tm = cls(sk=sk, n=n, k_c0=k_c0, k_ce=k_ce, z=z, z_dd=z_dd, contact=contact, A=A, B=B, fac=fac,
+                 tmpl=tmpl, tau_virt=tau_virt, terms=terms, zmp_torque=zmp_t,
+                 box_from=box_from, cached=skeleton is not None)
+        if pb._jit:
+            tm.jit_args = (float(fac.lambda_q), terms.q_template, terms.tau_virt, terms.tau_template, k_c0, f_z, air)
+        return tm
 
 
 def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,

@@ -257,19 +257,84 @@ def support_limit(tau_req, f, air, box_lo, box_hi, tau, p):
 
 
 @njit
+def _pairwise_block(a, lo, n):
+    """NumPy's pairwise_sum of a[lo:lo + n] for n <= 128 (no split)."""
+    if n < 8:
+        res = -0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit
+def pairwise_sum(a, lo, n):
+    """NumPy's sum of the n doubles a[lo:lo + n] of a flat array (numpy/_core/src/umath/loops_utils.h.src,
+    pairwise_sum: below 8 a running sum, up to 128 eight running sums combined as a tree, above that
+    the sum of the two halves, the first rounded down to a multiple of 8), so np.sum(x) of a contiguous
+    x bit for bit (tested; the reduction adds it to +0.0, so a sum of -0.0 is +0.0). The halving is NumPy's recursion written with a stack (a recursive
+    function would not load from Numba's cache)."""
+    if n <= 128:
+        return 0.0 + _pairwise_block(a, lo, n)        # (np.add.reduce starts from its identity, +0.0)
+    st_lo = np.empty(128, np.int64)
+    st_n = np.empty(128, np.int64)
+    st_join = np.empty(128, np.bool_)
+    vals = np.empty(128)
+    sp, vp = 1, 0
+    st_lo[0], st_n[0], st_join[0] = lo, n, False
+    while sp > 0:
+        sp -= 1
+        l, m, join = st_lo[sp], st_n[sp], st_join[sp]
+        if join:                                    # both halves summed: left + right
+            vp -= 1
+            right = vals[vp]
+            vals[vp - 1] = vals[vp - 1] + right
+        elif m <= 128:
+            vals[vp] = _pairwise_block(a, l, m)
+            vp += 1
+        else:
+            m2 = m // 2
+            m2 -= m2 % 8
+            st_lo[sp], st_n[sp], st_join[sp] = l, m, True            # then join
+            st_lo[sp + 1], st_n[sp + 1], st_join[sp + 1] = l + m2, m - m2, False   # right second
+            st_lo[sp + 2], st_n[sp + 2], st_join[sp + 2] = l, m2, False            # left first
+            sp += 3
+    return 0.0 + vals[0]
+
+
+@njit
 def cyclic_residual(tau_des, q_u_ce, q_free, s_c0, s_ce, lambda_q, q_tmpl, tau_virt, tau_tmpl, k_c0,
-                    f, air, box_lo, box_hi, fw, axes, negate, dt, theta0, theta_d0,
-                    q_target, alpha, tau_req, tau_gr, p_gr, tw, th, thd, err2):
+                    f, air, box_lo, box_hi, fw, axes, negate, dt, theta0, theta_d0, dcm, out, J):
     """Eqs. (10, 12, 14, 15-19) of C candidates (C, n, 2) of one timing, in place, once eq. (9)'s
     q_u[k_ce] and eq. (13)'s free DCM q_free (C, 2) are known: the target DCM (R_z = I: a
-    division by 1 - lambda_q), alpha, tau_req, the support limit, the flywheel of the residual
-    (``fw`` (2, 3): per axis inertia, max torque, max angle; ``axes`` the wheels in use, ``negate``
-    the roll column's sign; an axis with inertia or max torque <= 0 takes nothing) and
-    err2 = (tau_req - tau_ground - tau_wheel)^2 per sample and axis.
-    The operations of cyclic_gait.solve_cyclic / target_dcm, torque_limits.limit_support and
-    planner._Problem._residual in their order."""
+    division by 1 - lambda_q) and alpha into ``dcm`` (2, C, 2), and into ``out`` (7, C, n, 2, zeros)
+    tau_req, the support limit's torque and ZMP, the flywheel of the residual (``fw`` (2, 3): per
+    axis inertia, max torque, max angle; ``axes`` the wheels in use, ``negate`` the roll column's
+    sign; an axis with inertia or max torque <= 0 takes nothing) with its angle and rate, and
+    err2 = (tau_req - tau_ground - tau_wheel)^2 per sample and axis; J (C,) = 1/2 sum err2 dt (eq. 19,
+    NumPy's sum: :func:`pairwise_sum`). The operations of cyclic_gait.solve_cyclic / target_dcm,
+    torque_limits.limit_support and planner._Problem._residual in their order."""
     C = tau_des.shape[0]
     n = tau_des.shape[1]
+    q_target, alpha = dcm[0], dcm[1]
+    tau_req, tau_gr, p_gr, tw, th, thd, err2 = out[0], out[1], out[2], out[3], out[4], out[5], out[6]
     for c in range(C):
         for j in range(2):
             qt = (q_u_ce[c, j] - s_ce[c, j] + s_c0[c, j]) / (1.0 - lambda_q)
@@ -297,6 +362,36 @@ def cyclic_residual(tau_des, q_u_ce, q_free, s_c0, s_ce, lambda_q, q_tmpl, tau_v
             for j in range(2):
                 e = res[c, k, j] - tw[c, k, j]
                 err2[c, k, j] = e * e
+        J[c] = 0.5 * pairwise_sum(err2[c].ravel(), 0, 2 * n) * dt
+
+
+@njit
+def timing_arrays(contact, z_dd, m, g, k_c0, w_single, n_virt, tau_virt_vec, tmpl, zmp_fac, f, air, tau_virt):
+    """The per-timing arrays of planner._Timing, in place, from the model's contact and z_dd (n,):
+    cyclic_gait.template_torque (eq. 12's shape: weight 1 in double support, ``w_single`` in single,
+    0 in flight and from k_c0 on, times -m (g + z_dd)), cyclic_gait.zmp_torque_factor -m (g + z_dd)
+    (n, 1), f = m (g + z_dd) and the flight mask of eq. (15), and the virtual torque held over the
+    first ``n_virt`` samples (at most k_c0). The same operations in the same order as the references."""
+    n = z_dd.shape[0]
+    for k in range(n):
+        gz = g + z_dd[k]
+        neg = -m * gz
+        c = contact[k]
+        w = 0.0
+        if k < k_c0:
+            w = 1.0 if c == 2 else (w_single if c == 1 else 0.0)
+        col = neg * w
+        tmpl[k, 0] = col
+        tmpl[k, 1] = col
+        zmp_fac[k, 0] = neg
+        f[k] = m * gz
+        air[k] = c == 0
+        if k < n_virt and k < k_c0:
+            tau_virt[k, 0] = tau_virt_vec[0]
+            tau_virt[k, 1] = tau_virt_vec[1]
+        else:
+            tau_virt[k, 0] = 0.0
+            tau_virt[k, 1] = 0.0
 
 
 # ---- the wrappers the fast cycle calls (same arguments and results as their references)
@@ -308,6 +403,20 @@ def wheel_params(flywheel):
                                                     flywheel.max_angle_rad)] for ax in range(2)], float)
     return (fw, np.array([bool(a) for a in flywheel.axes]),
             np.array([flywheel._SIGN[ax] != 1.0 for ax in range(2)]))
+
+
+def timing_terms(contact, z_dd, mass_kg: float, g_mps2: float, k_c0: int, single_support_weight: float,
+                 n_virt: int, tau_virt_vec):
+    """(tau_template (n, 2), zmp_torque (n, 1), f = m (g + z_dd) (n,), air (n,) bool, tau_virt (n, 2)) by
+    :func:`timing_arrays`: cyclic_gait.template_torque and zmp_torque_factor, eq. (15)'s normal force
+    factor and flight mask, and planner._Timing's held virtual torque, bit for bit."""
+    z_dd = np.ascontiguousarray(z_dd, dtype=float)
+    n = z_dd.shape[0]
+    tmpl, zfac, f, tv = np.empty((n, 2)), np.empty((n, 1)), np.empty(n), np.empty((n, 2))
+    air = np.empty(n, dtype=np.bool_)
+    timing_arrays(np.ascontiguousarray(contact, dtype=np.int64), z_dd, float(mass_kg), float(g_mps2), int(k_c0),
+                  float(single_support_weight), int(n_virt), np.asarray(tau_virt_vec, float), tmpl, zfac, f, air, tv)
+    return tmpl, zfac, f, air, tv
 
 
 def distribute(flywheel, tau_residual, dt_s: float, theta0=(0.0, 0.0), theta_d0=(0.0, 0.0)):
@@ -461,55 +570,68 @@ def warm_up(cfg: dict, limits: dict, box: np.ndarray) -> None:
     cyclic_residual(z3, z2, z2, z2, z2, 2.0, np.ones(2), np.zeros((2, 2)), np.zeros((2, 2)), 2,
                     np.ones(n), sk.contact == 0, z3 - 1.0, z3 + 1.0, np.array([[0.05, 1.0, 0.2], [0.05, 1.0, 0.2]]),
                     np.array([True, False]), np.array([False, True]), 0.01, np.zeros(2), np.zeros(2),
-                    np.empty((1, 2)), np.empty((1, 2)), *(np.zeros((1, n, 2)) for _ in range(7)))
+                    np.empty((2, 1, 2)), np.zeros((7, 1, n, 2)), np.empty(1))
 
 
 def cyclic_cost(tm, tau_des, s_c0, s_ce, flywheel, dt_s: float, theta0, theta_d0, box_lo, box_hi,
-                mass_kg: float, g_mps2: float):
+                mass_kg: float, g_mps2: float, wheel=None, parts: bool = True):
     """What planner._Problem computes after the timeline, for one candidate (tau_des (n, 2), s_c0,
     s_ce (2,)) or stacked ones ((C, n, 2), (C, 2)): (J (C,), CyclicSolution, tau_ground, ZMP,
     tau_wheel, theta, theta_dot), the candidate axis dropped for one. Eq. (9)'s and (13)'s
     products are NumPy's (solve_cyclic's expressions on the same arrays), the rest is
     :func:`cyclic_residual`; J = 1/2 sum err2 dt by NumPy's sum: the same numbers as
     solve_cyclic + limit_support + _residual, bit for bit. ``tm`` (planner._Timing) keeps the
-    kernel's per-timing arguments; flywheel, dt and the wheel's start state are the cycle's."""
-    from .cyclic_gait import CyclicSolution
+    kernel's per-timing arguments (``tm.jit_args``, made here if the timing has none); flywheel, dt
+    and the wheel's start state are the cycle's (``wheel``: :func:`wheel_args` of them, made once a
+    cycle). ``parts`` False: J alone (the rest None)."""
     f, t, k_c0, k_ce = tm.fac, tm.terms, tm.k_c0, tm.k_ce
     q_u_ce = f.c_cyc[k_c0:k_ce] @ tau_des[..., k_c0:k_ce, :]            # eq. (9), as solve_cyclic
     if f.lambda_q == 1.0:
         raise np.linalg.LinAlgError("Singular matrix")                   # what target_dcm raises
     q_free = t.q_x0_virt + f.c_tgt @ tau_des[..., :k_c0, :]
     one = tau_des.ndim == 2
-    td = np.ascontiguousarray(tau_des[None] if one else tau_des)
-    C, n = td.shape[0], td.shape[1]
+    shape = (1,) + tau_des.shape if one else tau_des.shape
+    C = shape[0]
     # (writable C-order views or copies of the same values: one compiled signature)
-    q_u2 = np.ascontiguousarray(np.reshape(q_u_ce, (C, 2)), dtype=float)
-    qf2 = np.ascontiguousarray(np.reshape(q_free, (C, 2)), dtype=float)
-    s0 = np.ascontiguousarray(np.reshape(np.asarray(s_c0, float), (C, 2)))
-    se = np.ascontiguousarray(np.reshape(np.asarray(s_ce, float), (C, 2)))
-    lo = np.ascontiguousarray(np.reshape(np.asarray(box_lo, float), td.shape))
-    hi = np.ascontiguousarray(np.reshape(np.asarray(box_hi, float), td.shape))
-    per_timing = getattr(tm, "jit_args", None)       # what does not change within the timing (and cycle)
-    if per_timing is None:
-        per_timing = tm.jit_args = (
-            float(f.lambda_q), np.ascontiguousarray(t.q_template, dtype=float),
-            np.ascontiguousarray(t.tau_virt, dtype=float), np.ascontiguousarray(t.tau_template, dtype=float),
-            int(k_c0), mass_kg * (g_mps2 + np.asarray(tm.z_dd, float)), np.asarray(tm.contact) == 0)
-        tm.jit_wheel = wheel_params(flywheel) + (float(dt_s), np.array(theta0, float).reshape(2),
-                                                 np.array(theta_d0, float).reshape(2))
-    q_target, alpha = np.empty((C, 2)), np.empty((C, 2))
-    tau_req, tau_gr, p_gr, tw, th, thd, err2 = np.zeros((7,) + td.shape)   # views of one block, each C order
-    lam, q_tmpl, tv, tt, kc0, fz, air = per_timing
-    fw, axes, negate, dt_k, th0, thd0 = tm.jit_wheel
-    cyclic_residual(td, q_u2, qf2, s0, se, lam, q_tmpl, tv, tt, kc0, fz, air, lo, hi, fw, axes, negate, dt_k, th0,
-                    thd0, q_target, alpha, tau_req, tau_gr, p_gr, tw, th, thd, err2)
-    J = np.array([0.5 * float(np.sum(err2[c])) * dt_s for c in range(C)])
+    td = np.ascontiguousarray(tau_des).reshape(shape)
+    q_u2 = np.ascontiguousarray(q_u_ce, dtype=float).reshape(C, 2)
+    qf2 = np.ascontiguousarray(q_free, dtype=float).reshape(C, 2)
+    s0 = np.ascontiguousarray(s_c0, dtype=float).reshape(C, 2)
+    se = np.ascontiguousarray(s_ce, dtype=float).reshape(C, 2)
+    lo = np.ascontiguousarray(box_lo, dtype=float).reshape(shape)
+    hi = np.ascontiguousarray(box_hi, dtype=float).reshape(shape)
+    if tm.jit_args is None:          # what does not change within the timing (planner._Timing.build makes it)
+        tm.jit_args = timing_args(tm, mass_kg, g_mps2)
+    if wheel is None:
+        wheel = wheel_args(flywheel, dt_s, theta0, theta_d0)
+    dcm, out, J = np.empty((2, C, 2)), np.zeros((7,) + shape), np.empty(C)
+    cyclic_residual(td, q_u2, qf2, s0, se, *tm.jit_args, lo, hi, *wheel, dcm, out, J)
+    if not parts:
+        return J, None, None, None, None, None, None
+    q_target, alpha = dcm
+    tau_req, tau_gr, p_gr, tw, th, thd = out[:6]
     if one:
         q_target, alpha, tau_req, tau_gr, p_gr, tw, th, thd = (x[0] for x in (q_target, alpha, tau_req, tau_gr, p_gr,
                                                                                tw, th, thd))
         q_free = qf2[0]
     else:
         q_free = qf2
-    sol = CyclicSolution(alpha=alpha, q_target=q_target, q_free=q_free, q_template=t.q_template,
+    from .cyclic_gait import CyclicSolution
+    sol = CyclicSolution(alpha=alpha, q_target=q_target, q_free=q_free, q_template=tm.terms.q_template,
                          lambda_q=f.lambda_q, v_q=f.v_q, tau_req=tau_req)
     return J, sol, tau_gr, p_gr, tw, th, thd
+
+
+def timing_args(tm, mass_kg: float, g_mps2: float) -> tuple:
+    """:func:`cyclic_residual`'s per-timing arguments (lambda_q, q_template, tau_virt and tau_template
+    of the target gait, k_c0, f = m (g + z_dd), flight mask) of a planner._Timing."""
+    t = tm.terms
+    return (float(tm.fac.lambda_q), np.ascontiguousarray(t.q_template, dtype=float),
+            np.ascontiguousarray(t.tau_virt, dtype=float), np.ascontiguousarray(t.tau_template, dtype=float),
+            int(tm.k_c0), mass_kg * (g_mps2 + np.asarray(tm.z_dd, float)), np.asarray(tm.contact) == 0)
+
+
+def wheel_args(flywheel, dt_s: float, theta0, theta_d0) -> tuple:
+    """:func:`cyclic_residual`'s wheel arguments: :func:`wheel_params`, dt and the start state."""
+    return wheel_params(flywheel) + (float(dt_s), np.array(theta0, float).reshape(2),
+                                     np.array(theta_d0, float).reshape(2))
