@@ -188,6 +188,8 @@ class _Problem:
         self._costs, self._parts = {}, {}       # within-cycle memo of evaluated candidates
         self._wheel = (planner_jit.wheel_args(ctx.flywheel, self.dt, inp.theta0, inp.theta_d0) if self._jit
                        else None)           # the kernels' flywheel arguments (the cycle's)
+        self._other_pose = np.asarray(inp.other_pose, float)
+        self._zmp_offset_x = float(cfg["zmp_offset_x_m"])
 
     def _skeleton(self, steps):
         """The timeline's pose-free part (modes.timeline_skeleton; its kernel, planner_jit), cached
@@ -239,6 +241,19 @@ class _Problem:
             f = fac[(k_c0, k_ce)] = (const(len(A), k_c0, k_ce) if const is not None
                                      else factors(A, B, k_c0, k_ce))
         return A, B, f
+
+    def _lti_profile(self, n: int):
+        """The approximate model's height profile over n samples: z = z0, z_dd = 0 (read-only arrays,
+        kept with the constant pendulums across cycles in the fast cycle)."""
+        shared = self.ctx.pendulum_cache if self._cache is not None else None
+        key = ("lti profile", n)
+        hit = shared.get(key) if shared is not None else None
+        if hit is None:
+            hit = (np.full(n, float(self.ctx.cfg["z0_m"])), np.zeros(n))
+            if shared is not None:
+                hit[0].flags.writeable = hit[1].flags.writeable = False
+                shared[key] = hit
+        return hit
 
     def _timing(self, steps4, approx: bool) -> "_Timing":
         """Everything of eq. (19)'s cost that the footsteps do not change, cached by timing."""
@@ -323,12 +338,31 @@ class _Problem:
             if hit is not None:
                 return hit
         try:
-            J = self.cost_and_parts(steps, approx)[0]
+            J = self._J_kernels(steps, approx) if self._jit else self.cost_and_parts(steps, approx)[0]
         except (ValueError, np.linalg.LinAlgError):
             J = math.inf
         if memo is not None:
             self._costs[memo] = J
         return J
+
+    def _J_kernels(self, steps, approx) -> float:
+        """Eq. (19) of one candidate by the kernels, the cost alone: the numbers of
+        :meth:`cost_and_parts` (the candidate as a stack of one, as :meth:`_J_stacked`), without
+        building its Timeline and CyclicSolution (the plan's candidate gets those from cost_and_parts)."""
+        ctx, inp = self.ctx, self.inp
+        steps4 = steps[:4]
+        tm = self._timing(steps4, approx)
+        kb, kf, has_ds, ds, a = tm.sk.kernel_args
+        n = tm.n
+        p, lo, hi = np.empty((3, 1, n, 2))
+        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, np.array([[s.pose for s in steps4]], float),
+                                   np.array([[s.zmp_from for s in steps4]], float),
+                                   np.array([s.side for s in steps4], dtype=np.int64), self._other_pose,
+                                   self._zmp_offset_x, ctx.sole_box, p, lo, hi)
+        lo, hi = tm.model_boxes(lo, hi)
+        return float(planner_jit.cyclic_cost(tm, tm.zmp_torque * p, steps[2].pose[None], steps[4].pose[None],
+                                             ctx.flywheel, self.dt, inp.theta0, inp.theta_d0, lo, hi, ctx.mass_kg,
+                                             float(ctx.cfg["g_mps2"]), wheel=self._wheel, parts=False)[0][0])
 
     def J_many(self, candidates: List[List[Step]], approx=False) -> np.ndarray:
         """Eq. (19) of several candidates; those that share one timing (the footstep candidates of
@@ -407,8 +441,7 @@ class _Timing:
         k_c0, k_ce = int(sk.k_start[2]), int(sk.k_start[4])
         box_from = None
         if approx:               # the LTI pendulum of [8]: constant height, always in contact
-            z = np.full(n, float(cfg["z0_m"]))
-            z_dd = np.zeros(n)
+            z, z_dd = pb._lti_profile(n)
             contact = np.maximum(sk.contact, 1)
             air = sk.contact == CONTACT_NONE
             box_from = np.arange(n) if air.any() else None

@@ -442,30 +442,32 @@ def timeline_skeleton(steps, limits: dict, t_now: float, z_now: float, zd_now: f
     """modes.timeline_skeleton by :func:`skeleton_arrays` (same TimelineSkeleton bit for bit)."""
     from .modes import TimelineSkeleton
     dt = float(cfg["sample_dt_s"])
-    k_bounds = [0]
-    for s in steps:
-        k_bounds.append(max(k_bounds[-1] + 1, int(round((s.t_end - t_now) / dt))))
-    n = k_bounds[-1]
     S = len(steps)
-    n_flight = np.zeros(S, dtype=np.int64)
-    ds_ratio = np.zeros(S)
+    k_bounds = [0]
+    n_flight, ds_ratio, t_start, T = [0] * S, [0.0] * S, [0.0] * S, [0.0] * S
     for i, s in enumerate(steps):
+        ka = k_bounds[-1]
+        kb = max(ka + 1, int(round((s.t_start + s.T - t_now) / dt)))      # s.t_end
+        k_bounds.append(kb)
         lim = limits[s.mode]
-        ka, kb = k_bounds[i], k_bounds[i + 1]
-        n_fl = int(round(lim.flight_s / dt)) if lim.jumps else 0
+        n_fl = int(round(lim.flight_s / dt)) if lim.flight_s > 0 else 0     # lim.jumps
         n_flight[i] = min(n_fl, kb - ka - 1) if kb - ka > 1 else 0
         r_ds = lim.double_support_ratio if s.ds_ratio is None else s.ds_ratio
         if lim.name == "walk" and r_ds > 0:
             ds_ratio[i] = r_ds
+        t_start[i], T[i] = s.t_start, s.T
+    n = k_bounds[-1]
     zmax = cfg.get("max_height_accel_mps2")
-    t = np.empty(n); z = np.empty(n); z_dd = np.empty(n)
-    contact = np.empty(n, dtype=int); step_of = np.empty(n, dtype=int)
-    ds = np.zeros(n, dtype=bool); a = np.zeros(n)
+    t, z, z_dd, a = np.zeros((4, n))              # (a, ds: zero outside the walking double supports)
+    contact, step_of = np.empty((2, n), dtype=int)
+    ds = np.zeros(n, dtype=bool)
     kb_arr = np.array(k_bounds, dtype=np.int64)
+    n_flight = np.array(n_flight, dtype=np.int64)
+    ds_ratio = np.array(ds_ratio)
     zc, vc = skeleton_arrays(float(t_now), dt, float(cfg["g_mps2"]), float(cfg["z0_m"]),
                              math.nan if zmax is None else float(zmax), float(z_now), float(zd_now), kb_arr,
-                             np.array([s.t_start for s in steps], float), np.array([s.T for s in steps], float),
-                             n_flight, ds_ratio, t, z, z_dd, contact, step_of, ds, a)
+                             np.array(t_start, float), np.array(T, float), n_flight, ds_ratio, t, z, z_dd, contact,
+                             step_of, ds, a)
     parts = []
     for i in range(S):
         ka, kb = k_bounds[i], k_bounds[i + 1]
