@@ -708,3 +708,74 @@ def test_planner_kernels_equal_their_references():
                     assert [x.tobytes() for x in want] == [x.tobytes() for x in got1] == [x.tobytes() for x in gotC]
                     checked += 1
     assert checked == 2 * 5 * 3 * 2 * 3
+
+
+def test_fast_cycle_parts_of_issue9p_equal_their_references():
+    """The parts the fast cycle gained in issue 9 part P give their references' numbers bit for bit:
+    planner_jit.pairwise_sum is np.sum (signed zeros, every split length), planner_jit.timing_terms is
+    template_torque / zmp_torque_factor / m (g + z_dd) / the flight mask / the held virtual torque,
+    modes.with_durations is with_poses with durations alone, _Problem._J_kernels is cost_and_parts'
+    cost (both models, every mode, pushed cycles), and the constant pendulums kept across cycles
+    (PlannerContext.pendulum_cache, also when its bound empties it every cycle) change no result."""
+    from mode_planner_node import planner_jit
+    from mode_planner_node.cyclic_gait import zmp_torque_factor
+    from mode_planner_node.modes import with_durations, with_poses
+    from mode_planner_node.planner import PlannerContext, _Problem, evaluate_mode
+    rng = np.random.default_rng(29)
+    for n in list(range(0, 300)) + [int(k) for k in rng.integers(300, 3000, 60)]:
+        x = rng.normal(size=n) * 10.0 ** rng.integers(-6, 4, size=n)
+        for v in (x, x * x, np.where(rng.random(n) < 0.5, -0.0, x * x), -np.zeros(n)):
+            assert planner_jit.pairwise_sum(v, 0, n).hex() == np.sum(v).hex(), n
+    for _ in range(300):
+        n = int(rng.integers(1, 120))
+        contact = rng.integers(0, 3, n)
+        z_dd = np.where(contact == 0, -G, rng.normal(0, 3, n))
+        k_c0, n_virt, w = int(rng.integers(0, n + 1)), int(rng.integers(0, 6)), float(rng.choice([0.0, 0.3, 1.0]))
+        tv_vec = rng.normal(0, 1, 2) * rng.integers(0, 2)
+        tmpl, zfac, f, air, tv = planner_jit.timing_terms(contact, z_dd, M, G, k_c0, w, n_virt, tv_vec)
+        tv_ref = np.zeros((n, 2))
+        tv_ref[:min(n_virt, k_c0)] = tv_vec
+        want = [template_torque(contact, z_dd, M, G, k_c0, w), zmp_torque_factor(M, G, z_dd), M * (G + z_dd),
+                contact == 0, tv_ref]
+        assert [a.tobytes() for a in want] == [b.tobytes() for b in (tmpl, zfac, f, air, tv)]
+        assert [a.dtype for a in want] == [b.dtype for b in (tmpl, zfac, f, air, tv)]
+    ctx = PlannerContext.build()
+    lim = {name: mode_limits(ctx.cfg, name) for name in ("walk", "run", "hop")}
+    checked = 0
+    for inp in _pushed_inputs():
+        for mode in ("walk", "run", "hop"):
+            pb = _Problem(inp, mode, ctx)
+            base = [Step(s.side, s.pose * np.array([-0.0, 1.0]) if i == 2 else s.pose, s.t_start, s.T, s.mode,
+                         s.zmp_from, s.ds_ratio) for i, s in enumerate(pb.base_steps)]      # a -0.0 pose too
+            template = with_poses(base, {}, {}, ctx.cfg)
+            for _ in range(4):
+                d = {i: float(rng.uniform(lim[mode].step_T_min_s, lim[mode].step_T_max_s))
+                     for i in rng.choice(2, int(rng.integers(1, 3)), replace=False)}
+                a, b = with_durations(template, d), with_poses(base, {}, d, ctx.cfg)
+                assert [(s.side, s.pose.tobytes(), s.t_start.hex(), float(s.T).hex(), s.mode, s.zmp_from.tobytes(),
+                         s.ds_ratio) for s in a] == \
+                       [(s.side, s.pose.tobytes(), s.t_start.hex(), float(s.T).hex(), s.mode, s.zmp_from.tobytes(),
+                         s.ds_ratio) for s in b]
+                for approx in (False, True):
+                    for steps in (a, with_poses(a, {1: a[1].pose + rng.normal(0, 0.02, 2)}, {}, ctx.cfg)):
+                        try:
+                            want = pb.cost_and_parts(steps, approx)[0]
+                        except (ValueError, np.linalg.LinAlgError):
+                            with pytest.raises((ValueError, np.linalg.LinAlgError)):
+                                pb._J_kernels(steps, approx)
+                            continue
+                        assert pb._J_kernels(steps, approx).hex() == float(want).hex(), (mode, approx)
+                        checked += 1
+    assert checked > 100
+    # the cross-cycle pendulums: a context that planned other cycles first, and one whose bound
+    # empties the cache all the time, plan every cycle as a fresh context does
+    warm, tiny = PlannerContext.build(), PlannerContext.build({"pendulum_cache_entries": 1})
+    for inp in _pushed_inputs()[::-1]:
+        for mode in ("walk", "run", "hop"):
+            evaluate_mode(inp, mode, warm)
+    assert len(warm.pendulum_cache) > 1
+    for inp in _pushed_inputs():
+        for mode in ("walk", "run", "hop"):
+            fresh = evaluate_mode(inp, mode, PlannerContext.build())
+            assert _bits(evaluate_mode(inp, mode, warm)) == _bits(fresh) == _bits(evaluate_mode(inp, mode, tiny)), mode
+    assert len(tiny.pendulum_cache) == 1

@@ -303,3 +303,18 @@ def with_poses(steps: List[Step], poses: dict, durations: dict, cfg: dict) -> Li
         prev = Step(side=s.side, pose=pose, t_start=t0, T=T, mode=s.mode, zmp_from=zf, ds_ratio=s.ds_ratio)
         out.append(prev)
     return out
+
+
+def with_durations(template: List[Step], durations: dict) -> List[Step]:
+    """``with_poses(steps, {}, durations, cfg)`` given ``template = with_poses(steps, {}, {}, cfg)``:
+    the template's steps with step i's duration replaced and the later ones re-timed. A duration
+    moves no pose or ZMP start point, so the steps keep the template's arrays (the same values
+    with_poses computes for each, shared rather than recomputed; never written in place)."""
+    out = []
+    prev = None
+    for i, s in enumerate(template):
+        t0 = s.t_start if prev is None else prev.t_start + prev.T
+        prev = Step(side=s.side, pose=s.pose, t_start=t0, T=durations.get(i, s.T), mode=s.mode, zmp_from=s.zmp_from,
+                    ds_ratio=s.ds_ratio)
+        out.append(prev)
+    return out

@@ -23,7 +23,7 @@ from .cyclic_gait import (ConstantPendulumFactors, cyclic_factors, solve_cyclic,
 from .ltvip import discretize
 from . import planner_jit
 from .modes import (CONTACT_NONE, Step, build_timeline, footstep_box, mode_limits,
-                    nominal_steps, timeline_skeleton, timing_key, with_poses)
+                    nominal_steps, timeline_skeleton, timing_key, with_durations, with_poses)
 from .ranking import energy_cost
 from .step_modification import descend
 from .torque_limits import (Flywheel, friction_limit, ground_room, limit_support, upper_body_pitch_inertia,
@@ -63,6 +63,14 @@ class PlannerContext:
         if cfg["cycle_cache"] and planner_jit.ENABLED:   # the fast cycle's kernels: loaded now, not in the first cycle
             planner_jit.warm_up(cfg, limits, box)
         return cls(cfg=cfg, mass_kg=m, sole=sole, limits=limits, flywheel=fw, sole_box=box)
+
+    def share(self, key, value):
+        """Keep ``value`` in :attr:`pendulum_cache` under ``key`` (at most ``pendulum_cache_entries``:
+        a full cache starts afresh) and return it."""
+        if len(self.pendulum_cache) >= int(self.cfg["pendulum_cache_entries"]):
+            self.pendulum_cache.clear()
+        self.pendulum_cache[key] = value
+        return value
 
 
 def _return_hz(cfg: dict):
@@ -223,16 +231,14 @@ class _Problem:
                 A, B = discretize(z, z_dd, m, self.dt, g)
                 const = None
                 if shared is not None:
-                    if len(shared) >= int(self.ctx.cfg["pendulum_cache_entries"]):
-                        shared.clear()
                     ckey = ("constant pendulum", z[:1].tobytes(), z_dd[:1].tobytes())
                     const = shared.get(ckey)
                     if const is None:
-                        const = shared[ckey] = ConstantPendulumFactors(A, B)
+                        const = self.ctx.share(ckey, ConstantPendulumFactors(A, B))
                     A.flags.writeable = B.flags.writeable = False     # shared by later cycles: never written
                 hit = (A, B, {}, const)
                 if shared is not None:
-                    shared[key] = hit
+                    self.ctx.share(key, hit)
             self._cache[key] = hit
         A, B, fac, const = hit
         f = fac.get((k_c0, k_ce))
@@ -252,7 +258,7 @@ class _Problem:
             hit = (np.full(n, float(self.ctx.cfg["z0_m"])), np.zeros(n))
             if shared is not None:
                 hit[0].flags.writeable = hit[1].flags.writeable = False
-                shared[key] = hit
+                self.ctx.share(key, hit)
         return hit
 
     def _timing(self, steps4, approx: bool) -> "_Timing":
@@ -360,9 +366,9 @@ class _Problem:
                                    np.array([s.side for s in steps4], dtype=np.int64), self._other_pose,
                                    self._zmp_offset_x, ctx.sole_box, p, lo, hi)
         lo, hi = tm.model_boxes(lo, hi)
-        return float(planner_jit.cyclic_cost(tm, tm.zmp_torque * p, steps[2].pose[None], steps[4].pose[None],
-                                             ctx.flywheel, self.dt, inp.theta0, inp.theta_d0, lo, hi, ctx.mass_kg,
-                                             float(ctx.cfg["g_mps2"]), wheel=self._wheel, parts=False)[0][0])
+        s_c0 = np.array([steps[2].pose], float)
+        s_ce = np.array([steps[4].pose], float)
+        return float(planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, s_c0, s_ce, lo, hi, self._wheel)[0][0])
 
     def J_many(self, candidates: List[List[Step]], approx=False) -> np.ndarray:
         """Eq. (19) of several candidates; those that share one timing (the footstep candidates of
@@ -497,10 +503,10 @@ def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
                 lo_i = max(lo_i, inp.t_now - steps[0].t_start + pb.dt + lim.flight_s)
             lo.append(lo_i)
             hi.append(max(lim.step_T_max_s, lo_i))
-        base = steps
+        base = with_poses(steps, {}, {}, cfg)       # (what every at_T shares: modes.with_durations)
 
         def at_T(v):
-            return with_poses(base, {}, {i: float(T) for i, T in zip(idx, v)}, cfg)
+            return with_durations(base, {i: float(T) for i, T in zip(idx, v)})
         v0 = np.array([steps[i].T for i in idx])
         v, J2, ne = descend(lambda v: pb.J(at_T(v)), lambda v: pb.J(at_T(v), approx=True), v0,
                             np.array(lo), np.array(hi), [float(mc["dT_s"])] * len(idx),
