@@ -22,7 +22,7 @@ from .cyclic_gait import (ConstantPendulumFactors, cyclic_factors, solve_cyclic,
                           zmp_torque_factor)
 from .ltvip import discretize
 from . import planner_jit
-from .modes import (CONTACT_NONE, Step, build_timeline, footstep_box, mode_limits,
+from .modes import (CONTACT_NONE, Step, Timeline, build_timeline, footstep_box, mode_limits,
                     nominal_steps, timeline_skeleton, timing_key, with_durations, with_poses)
 from .ranking import energy_cost
 from .step_modification import descend
@@ -194,6 +194,7 @@ class _Problem:
         # (Flywheel.distribute_with_return, issue 9 part G: the NumPy code)
         self._jit = self._cache is not None and planner_jit.ENABLED and ctx.flywheel.return_hz is None
         self._costs, self._parts = {}, {}       # within-cycle memo of evaluated candidates
+        self._kept = {}                         # _J_kernels' outputs of the exact ones
         self._wheel = (planner_jit.wheel_args(ctx.flywheel, self.dt, inp.theta0, inp.theta_d0) if self._jit
                        else None)           # the kernels' flywheel arguments (the cycle's)
         self._other_pose = np.asarray(inp.other_pose, float)
@@ -306,6 +307,8 @@ class _Problem:
         memo = self._memo(steps, approx)
         if memo is not None and memo in self._parts:
             return self._parts[memo]
+        if memo is not None and memo in self._kept:      # costed by _J_kernels: its kernel outputs
+            return self._parts_of_kept(memo)
         tm = self._timing(steps[:4], approx)
         tl, lo, hi = self._timeline(steps[:4], tm)
         tau_des = tm.zmp_torque * tl.p_des                          # cyclic_gait.zmp_torque (eq. 3)
@@ -328,6 +331,18 @@ class _Problem:
             self._parts[memo] = out
         return out
 
+    def _parts_of_kept(self, memo):
+        """cost_and_parts of a candidate :meth:`_J_kernels` costed (its kernel outputs, kept)."""
+        tm, p, lo, hi, J, dcm, out, q_free = self._kept.pop(memo)
+        _, sol, tau_gr, p_gr, tau_w, theta, theta_d = planner_jit.cyclic_outputs(tm, J, dcm, out, q_free, True, True)
+        sk = tm.sk
+        tl = Timeline(t=sk.t, z=sk.z, z_dd=sk.z_dd, p_des=p[0], box_lo=lo[0], box_hi=hi[0], contact=sk.contact,
+                      step_of=sk.step_of, k_start=sk.k_start, z_end=sk.z_end, v_end=sk.v_end)
+        res = self._parts[memo] = float(J[0]), dict(tl=tl, A=tm.A, B=tm.B, sol=sol, tau_gr=tau_gr, p_gr=p_gr,
+                                                     tau_w=tau_w, theta=theta, theta_d=theta_d, z=tm.z, z_dd=tm.z_dd,
+                                                     k_c0=tm.k_c0)
+        return res
+
     def _memo(self, steps, approx):
         """Key of a candidate (what its cost reads from the steps) for the within-cycle memo of
         exact costs: the descent re-evaluates its start point, and the plan its final candidate
@@ -344,17 +359,18 @@ class _Problem:
             if hit is not None:
                 return hit
         try:
-            J = self._J_kernels(steps, approx) if self._jit else self.cost_and_parts(steps, approx)[0]
+            J = self._J_kernels(steps, approx, memo) if self._jit else self.cost_and_parts(steps, approx)[0]
         except (ValueError, np.linalg.LinAlgError):
             J = math.inf
         if memo is not None:
             self._costs[memo] = J
         return J
 
-    def _J_kernels(self, steps, approx) -> float:
+    def _J_kernels(self, steps, approx, memo=None) -> float:
         """Eq. (19) of one candidate by the kernels, the cost alone: the numbers of
         :meth:`cost_and_parts` (the candidate as a stack of one, as :meth:`_J_stacked`), without
-        building its Timeline and CyclicSolution (the plan's candidate gets those from cost_and_parts)."""
+        building its Timeline and CyclicSolution; an exact candidate (``memo``: its key) keeps its
+        kernel outputs, from which cost_and_parts builds them if it becomes the plan."""
         ctx, inp = self.ctx, self.inp
         steps4 = steps[:4]
         tm = self._timing(steps4, approx)
@@ -368,7 +384,10 @@ class _Problem:
         lo, hi = tm.model_boxes(lo, hi)
         s_c0 = np.array([steps[2].pose], float)
         s_ce = np.array([steps[4].pose], float)
-        return float(planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, s_c0, s_ce, lo, hi, self._wheel)[0][0])
+        J, dcm, out, q_free = planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, s_c0, s_ce, lo, hi, self._wheel)
+        if memo is not None:
+            self._kept[memo] = (tm, p, lo, hi, J, dcm, out, q_free)
+        return float(J[0])
 
     def J_many(self, candidates: List[List[Step]], approx=False) -> np.ndarray:
         """Eq. (19) of several candidates; those that share one timing (the footstep candidates of

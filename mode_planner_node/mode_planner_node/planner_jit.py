@@ -608,13 +608,15 @@ def cyclic_cost(tm, tau_des, s_c0, s_ce, flywheel, dt_s: float, theta0, theta_d0
         wheel = wheel_args(flywheel, dt_s, theta0, theta_d0)
     dcm, out, J = np.empty((2, C, 2)), np.zeros((7,) + shape), np.empty(C)
     cyclic_residual(td, q_u2, qf2, s0, se, *tm.jit_args, lo, hi, *wheel, dcm, out, J)
-    return _cyclic_outputs(tm, J, dcm, out, qf2, one, parts)
+    return cyclic_outputs(tm, J, dcm, out, qf2, one, parts)
 
 
-def cyclic_cost_stacked(tm, tau_des, s_c0, s_ce, box_lo, box_hi, wheel, parts: bool = False):
+def cyclic_cost_stacked(tm, tau_des, s_c0, s_ce, box_lo, box_hi, wheel):
     """:func:`cyclic_cost` of C candidates given in the kernel's own form: tau_des, box_lo, box_hi
     (C, n, 2) and s_c0, s_ce (C, 2), all C-order float arrays, ``tm.jit_args`` made, ``wheel`` from
-    :func:`wheel_args` (the planner's single candidates, as a stack of one: no conversions)."""
+    :func:`wheel_args` (the planner's single candidates, as a stack of one: no conversions).
+    Returns the kernel's outputs (J (C,), dcm, out, q_free; :func:`cyclic_outputs` makes
+    cyclic_cost's result of them)."""
     f, k_c0, k_ce = tm.fac, tm.k_c0, tm.k_ce
     q_u_ce = f.c_cyc[k_c0:k_ce] @ tau_des[..., k_c0:k_ce, :]            # eq. (9), as solve_cyclic
     if f.lambda_q == 1.0:
@@ -623,10 +625,10 @@ def cyclic_cost_stacked(tm, tau_des, s_c0, s_ce, box_lo, box_hi, wheel, parts: b
     C = tau_des.shape[0]
     dcm, out, J = np.empty((2, C, 2)), np.zeros((7,) + tau_des.shape), np.empty(C)
     cyclic_residual(tau_des, q_u_ce, q_free, s_c0, s_ce, *tm.jit_args, box_lo, box_hi, *wheel, dcm, out, J)
-    return _cyclic_outputs(tm, J, dcm, out, q_free, False, parts)
+    return J, dcm, out, q_free
 
 
-def _cyclic_outputs(tm, J, dcm, out, qf2, one: bool, parts: bool):
+def cyclic_outputs(tm, J, dcm, out, qf2, one: bool, parts: bool):
     """cyclic_cost's result from the kernel's outputs (the candidate axis dropped for ``one``)."""
     f = tm.fac
     if not parts:
