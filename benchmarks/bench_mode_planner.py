@@ -14,10 +14,11 @@ dispatch cost (wall time minus the longest process's own planning time), and wha
 modes could give with no overhead at all (from each mode's serial time per cycle: the best split,
 and dealt out by the last cycle's times).
 
-``--against REV``: also the serial cycle of the planner as it was at git revision REV (its
-mode_planner_node package from `git archive`, in a worker process that times each cycle itself,
-between the others) and its process evaluator (the first of ``--processes``), checked bit for bit
-against today's; e.g. ``--against cf2c2c8`` (before issue 9 part F).
+``--against REV[,REV...]``: also the serial cycle of the planner as it was at each git revision
+REV (its mode_planner_node package from `git archive`, in a worker process that times each cycle
+itself, between the others) and its process evaluator (the first of ``--processes``), checked bit
+for bit against today's; e.g. ``--against cf2c2c8,HEAD`` (before issue 9 part F, and the committed
+code under the same conditions: a worker process of its own costs the same code ~15-20 % here).
 """
 from __future__ import annotations
 
@@ -118,8 +119,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cycles", type=int, default=60)
     ap.add_argument("--processes", default="2,3", help="process counts of the parallel evaluators (comma list)")
-    ap.add_argument("--against", metavar="REV", help="also time the serial planner of this git revision, and "
-                    "its process evaluator with the first of --processes")
+    ap.add_argument("--against", metavar="REV[,REV...]", help="also time the serial planner of these git revisions "
+                    "(comma list), and their process evaluators with the first of --processes; a revision's serial "
+                    "planner runs in a process of its own, so compare revisions with each other (e.g. "
+                    "--against cf2c2c8,HEAD): that process alone made the same code ~1.15-1.2x slower than the "
+                    "in-process serial here")
     a = ap.parse_args(argv)
     modes = ["walk", "run", "hop"]
     ins = inputs(a.cycles)
@@ -128,10 +132,10 @@ def main(argv=None):
     evs = {"serial, cycle_cache off (each candidate alone)": SerialEvaluator(modes, {"cycle_cache": False}),
            "serial (3 modes in turn)": SerialEvaluator(modes)}
     try:
-        if a.against:
-            evs[f"serial at {a.against} (own process)"] = RevisionEvaluator(a.against, modes)
+        for rev in (a.against.split(",") if a.against else []):
+            evs[f"serial at {rev} (own process)"] = RevisionEvaluator(rev, modes)
             if procs:
-                evs[f"{procs[0]} processes at {a.against}"] = RevisionEvaluator(a.against, modes, procs[0])
+                evs[f"{procs[0]} processes at {rev}"] = RevisionEvaluator(rev, modes, procs[0])
         for p in procs:
             evs[f"{p} processes"] = ProcessEvaluator(modes, processes=p)
         for i in ins[:3]:                      # warm up all
