@@ -578,20 +578,25 @@ def _trajectory(res: ModeResult, pb: _Problem, parts: dict) -> None:
     h = min(len(tl.t), max(2, int(round(float(cfg["plan_horizon_s"]) / pb.dt)) + 1))
     A, B = parts["A"], parts["B"]
     tau = parts["tau_gr"] + parts["tau_w"]
-    x = np.zeros((h, 2, 2))
-    x[0] = inp.x0
     n_fric = 0
-    # the scalars as Python floats (the same doubles as NumPy's scalars, without their call overhead);
-    # eq. (5)'s product stays NumPy's (its BLAS rounds A[k] @ x with a fused multiply-add)
-    tau_l, z_l, zdd_l = tau[:h].tolist(), tl.z[:h].tolist(), tl.z_dd[:h].tolist()
+    # the scalars as Python floats (the same doubles as NumPy's scalars and elementwise operations,
+    # without their call overhead); eq. (5)'s product A[k] x stays NumPy's BLAS (it rounds with a fused
+    # multiply-add): ndarray.dot, the same dgemv as the @ operator (measured: identical on 2e5 random
+    # products), a third of its call cost; the rest of eq. (5), + B[k] u, in floats
+    tau_l, z_l, zdd_l, B_l = tau[:h].tolist(), tl.z[:h].tolist(), tl.z_dd[:h].tolist(), B[:h].tolist()
+    x0 = np.array(inp.x0, float)
+    xs = ([x0[0]], [x0[1]])                  # per axis the states [position, velocity] of samples 0..h-1
     for k in range(h - 1):
-        Ak, Bk, xk = A[k], B[k], x[k]
-        for a in range(2):
-            t_ka = tau_l[k][a]
-            u = friction_limit(t_ka, float(xk[a, 0]), z_l[k], zdd_l[k], m, g, mu)
+        Ak, (b0, b1), tau_k, z_k, zdd_k = A[k], B_l[k], tau_l[k], z_l[k], zdd_l[k]
+        for a in (0, 1):
+            xa = xs[a][-1]
+            t_ka = tau_k[a]
+            u = friction_limit(t_ka, xa.item(0), z_k, zdd_k, m, g, mu)
             if abs(u - t_ka) > 1e-9:
                 n_fric += 1
-            x[k + 1, a] = Ak @ xk[a] + Bk * u
+            y0, y1 = Ak.dot(xa).tolist()
+            xs[a].append(np.array((y0 + b0 * u, y1 + b1 * u)))
+    x = np.stack([np.array(xs[0]), np.array(xs[1])], axis=1)      # (h, 2 axes, [position, velocity])
     z = tl.z[:h]
     zd = np.concatenate([[inp.z_dot], inp.z_dot + np.cumsum(tl.z_dd[:h - 1] * pb.dt)])
     res.t = tl.t[:h]
