@@ -278,12 +278,22 @@ def footstep_box(support: Step, nominal: np.ndarray, side: int, lim: ModeLimits)
 
 _ZERO_SHIFT = np.zeros(2)
 _ZERO_SHIFT.flags.writeable = False
+_ZMP_OFFSETS = {}
+
+
+def _zmp_offset(x_m: float) -> np.ndarray:
+    """The ZMP's offset (x_m, 0) from a sole as a read-only array, made once per value."""
+    zoff = _ZMP_OFFSETS.get(x_m)
+    if zoff is None:
+        zoff = _ZMP_OFFSETS[x_m] = np.array([x_m, 0.0])
+        zoff.flags.writeable = False
+    return zoff
 
 
 def with_poses(steps: List[Step], poses: dict, durations: dict, cfg: dict) -> List[Step]:
     """A copy of ``steps`` with step i's pose / duration replaced (later steps re-timed and their
     ZMP start points and, for the cyclic steps, poses shifted along with the modified one)."""
-    zoff = np.array([float(cfg["zmp_offset_x_m"]), 0.0])
+    zoff = _zmp_offset(float(cfg["zmp_offset_x_m"]))
     out = []
     shift = _ZERO_SHIFT
     prev = None

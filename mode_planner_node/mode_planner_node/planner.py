@@ -377,13 +377,13 @@ class _Problem:
         kb, kf, has_ds, ds, a = tm.sk.kernel_args
         n = tm.n
         p, lo, hi = np.empty((3, 1, n, 2))
-        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, np.array([[s.pose for s in steps4]], float),
-                                   np.array([[s.zmp_from for s in steps4]], float),
+        places = np.array([[s.pose for s in steps4], [s.zmp_from for s in steps4],
+                           [steps[2].pose, steps[4].pose, steps[2].pose, steps[4].pose]], float)  # (3, 4, 2)
+        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, places[0:1], places[1:2],
                                    np.array([s.side for s in steps4], dtype=np.int64), self._other_pose,
                                    self._zmp_offset_x, ctx.sole_box, p, lo, hi)
         lo, hi = tm.model_boxes(lo, hi)
-        s_c0 = np.array([steps[2].pose], float)
-        s_ce = np.array([steps[4].pose], float)
+        s_c0, s_ce = places[2, 0:1], places[2, 1:2]        # (1, 2): f_2 and f_4 (the cyclic gait's s_c0, s_ce)
         J, dcm, out, q_free = planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, s_c0, s_ce, lo, hi, self._wheel)
         if memo is not None:
             self._kept[memo] = (tm, p, lo, hi, J, dcm, out, q_free)
