@@ -404,17 +404,21 @@ class _Problem:
             return np.array([self.J(c, approx) for c in candidates])
 
     def _J_stacked(self, candidates, approx):
-        ctx, cfg, inp = self.ctx, self.ctx.cfg, self.inp
-        g, m = float(cfg["g_mps2"]), ctx.mass_kg
-        tm = self._timing(candidates[0][:4], approx)
-        p_des, lo, hi = planner_jit.timeline_poses_many([c[:4] for c in candidates], tm.sk, ctx.cfg, ctx.sole_box,
-                                                        inp.other_pose)   # ValueError: other feet
+        ctx = self.ctx
+        steps4 = [c[:4] for c in candidates]
+        sides = [s.side for s in steps4[0]]
+        if any([s.side for s in c] != sides for c in steps4):       # (planner_jit.timeline_poses_many's rule)
+            raise ValueError("stacked candidates need one timing and one foot order")
+        tm = self._timing(steps4[0], approx)
+        C, n = len(candidates), tm.n
+        kb, kf, has_ds, ds, a = tm.sk.kernel_args
+        p, lo, hi = np.empty((3, C, n, 2))
+        places = np.array([[[s.pose for s in c] for c in steps4], [[s.zmp_from for s in c] for c in steps4]], float)
+        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, places[0], places[1], np.array(sides, dtype=np.int64),
+                                   self._other_pose, self._zmp_offset_x, ctx.sole_box, p, lo, hi)
         lo, hi = tm.model_boxes(lo, hi)
-        tau_des = tm.zmp_torque * p_des
-        s_c0 = np.array([c[2].pose for c in candidates])
-        s_ce = np.array([c[4].pose for c in candidates])
-        J = planner_jit.cyclic_cost(tm, tau_des, s_c0, s_ce, ctx.flywheel, self.dt, inp.theta0, inp.theta_d0,
-                                    lo, hi, m, g, wheel=self._wheel, parts=False)[0]
+        cyc = np.array([[c[2].pose for c in candidates], [c[4].pose for c in candidates]], float)   # (2, C, 2)
+        J = planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, cyc[0], cyc[1], lo, hi, self._wheel)[0]
         for steps, Jc in zip(candidates, J):
             memo = self._memo(steps, approx)
             if memo is not None:
