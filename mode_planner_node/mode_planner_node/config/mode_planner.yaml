@@ -12,9 +12,10 @@ cycle_cache: true            # share among a cycle's candidates what they have i
                              # factors, per-timing terms), evaluate footstep candidates stacked and run the per-sample
                              # loops as Numba kernels (planner_jit.py); identical results bit for bit; false = each
                              # candidate evaluated on its own by the NumPy code (the tests' reference, slower)
-pendulum_cache_entries: 256  # ASSUMPTION: constant-height pendulums (A, B, factors per sample count) the fast cycle
-                             # keeps across cycles; in use ~2 heights x the plan lengths seen (~20-60 counts), so
-                             # this bounds the memory (~10 MB) without ever dropping one in a normal run
+pendulum_cache_entries: 256  # ASSUMPTION: constant-height pendulums (eq. 5's A, B and cyclic factors per sample count)
+                             # and the approximate model's height profiles the fast cycle keeps across cycles (a full
+                             # cache starts afresh; results do not depend on it). MEASURED: 93 entries, 0.5 MB after
+                             # 200 varied pushed cycles of the bench's inputs, so 256 bounds the memory, dropping none
 # ASSUMPTION: the CoM height each cycle starts from is kept in z0 + [lo, hi] and its rate within
 # +-this (the NAO's legs: standing CoM 0.262 m with bent knees; a 0.04 s flight needs v_z = g T_f / 2 = 0.2 m/s)
 start_height_band_m: [-0.04, 0.03]
