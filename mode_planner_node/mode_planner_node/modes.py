@@ -310,7 +310,7 @@ def with_poses(steps: List[Step], poses: dict, durations: dict, cfg: dict) -> Li
             t0, zf = prev.t_start + prev.T, prev.pose + zoff
         # Step(...) rather than dataclasses.replace: the same fields, a third of the cost (~10 % of a
         # planner cycle went to replace's field introspection)
-        prev = Step(side=s.side, pose=pose, t_start=t0, T=T, mode=s.mode, zmp_from=zf, ds_ratio=s.ds_ratio)
+        prev = Step(s.side, pose, t0, T, s.mode, zf, s.ds_ratio)      # (positional: half the cost of keywords)
         out.append(prev)
     return out
 
@@ -324,7 +324,6 @@ def with_durations(template: List[Step], durations: dict) -> List[Step]:
     prev = None
     for i, s in enumerate(template):
         t0 = s.t_start if prev is None else prev.t_start + prev.T
-        prev = Step(side=s.side, pose=s.pose, t_start=t0, T=durations.get(i, s.T), mode=s.mode, zmp_from=s.zmp_from,
-                    ds_ratio=s.ds_ratio)
+        prev = Step(s.side, s.pose, t0, durations.get(i, s.T), s.mode, s.zmp_from, s.ds_ratio)
         out.append(prev)
     return out
