@@ -121,3 +121,52 @@ def test_bad_input():
     fp.reset(L0, R0, 0.0)
     with pytest.raises(ValueError):
         fp.set_command(np.nan, 0, 0)
+
+
+def _zmp_reference_loop(fp, ts):
+    """The per-sample loop zmp_reference replaced (issue 11): over every step of the run."""
+    from nao_gait_nodes.gaits.footsteps import STAND
+    ts = np.atleast_1d(np.asarray(ts, dtype=float))
+    out = np.empty((len(ts), 2))
+    steps = fp.steps_until(float(ts.max()) + 1e-9)
+    mid = 0.5 * (fp.zmp_point(fp._l0, LEFT) + fp.zmp_point(fp._r0, RIGHT))
+    starts = np.array([s.t_start for s in steps])
+    sup = [fp.zmp_point(s.support_pose, s.support) if s.swing != STAND else
+           0.5 * (fp.zmp_point(s.from_pose, LEFT) + fp.zmp_point(s.support_pose, RIGHT)) for s in steps]
+    for i, t in enumerate(ts):
+        k = int(np.searchsorted(starts, t, side="right")) - 1
+        if k < 0:
+            out[i] = mid
+            continue
+        s = steps[k]
+        prev = mid if k == 0 else sup[k - 1]
+        if t < s.t_lift and s.t_lift > s.t_start:
+            out[i] = prev + (t - s.t_start) / (s.t_lift - s.t_start) * (sup[k] - prev)
+        else:
+            out[i] = sup[k]
+    return out
+
+
+def test_fast_paths_give_the_reference_floats_bit_for_bit():
+    """zmp_reference's windowed, column-wise form, feet_at's cached swing constants and the scalar
+    smooth trapezoid (issue 11: ZMP preview's 20 ms plan) give exactly the floats of the plain forms."""
+    from nao_gait_nodes.gaits.footsteps import smooth_trapezoid01
+    fp = make((0.2, 0.05, 0.2))
+    fp.set_time(0.0)
+    steps = fp.steps_until(8.0)
+    # windows that open before the first step, and in the double support of later steps (where a
+    # step's reference starts from its predecessor's support point), and in a single support
+    starts = [0.0] + [s.t_start + 0.4 * (s.t_lift - s.t_start) for s in steps[:12:3]] + [steps[5].t_lift + 0.01]
+    for t0 in starts:
+        ts = t0 + np.arange(80) * 0.01
+        np.testing.assert_array_equal(fp.zmp_reference(ts), _zmp_reference_loop(fp, ts))
+    for t in np.linspace(0.0, 6.0, 1201):
+        s = fp.step_at(t)
+        l, r, _ = fp.feet_at(t)
+        if s is not None and s.swing in (LEFT, RIGHT) and t >= s.t_lift:
+            phase = (t - s.t_lift) / max(s.t_end - s.t_lift, 1e-12)
+            ref = swing_pose(s.from_pose, s.to_pose, phase, fp.height, fp.profile, fp.ramp)
+            np.testing.assert_array_equal(l if s.swing == LEFT else r, ref)
+    phases = np.concatenate([np.linspace(-0.1, 1.1, 2401), [0.25, 0.75, 0.0, 1.0]])
+    arr = smooth_trapezoid01(phases, 0.25)
+    assert [smooth_trapezoid01(float(p), 0.25) for p in phases] == arr.tolist()

@@ -31,8 +31,10 @@ Usage::
 """
 from __future__ import annotations
 
+import bisect
 import copy
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Optional, Tuple
 
@@ -88,9 +90,20 @@ def smooth_trapezoid01(s, ramp: float):
     almost no torque (issue 8, i8a)."""
     if not (0.0 < ramp <= 0.5):
         raise ValueError(f"swing_ramp_fraction must be in (0, 0.5], got {ramp}")
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     a = ramp
     v = 1.0 / (1.0 - a)                      # cruise speed (mean speed 1)
+    if isinstance(s, (float, int)) and not isinstance(s, bool):
+        # one phase (the gaits' per-sample calls): the same IEEE operations in scalar math, no
+        # 0-d arrays (math.sin gives NumPy's float64 sin bit for bit here; tests/test_footsteps.py)
+        u = min(max(float(s), 0.0), 1.0)
+        def up1(w):
+            return 0.5 * v * (w - a / math.pi * math.sin(math.pi * w / a))
+        if u < a:
+            return up1(u)
+        if u > 1.0 - a:
+            return 1.0 - up1(1.0 - u)
+        return up1(a) + v * (u - a)
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     # position during the up-ramp: v * (u - a/pi * sin(pi u / a)) / 2, u in [0, a]
     def up(u):
         return 0.5 * v * (u - a / np.pi * np.sin(np.pi * u / a))
@@ -110,6 +123,18 @@ def swing_pose(p_from: np.ndarray, p_to: np.ndarray, phase: float, height_m: flo
     :func:`smooth_trapezoid01` with ``ramp``); z: ``p_from.z + height * (1 - cos 2 pi phase)/2``
     (apex at 0.5, zero vertical velocity at lift-off and touch-down) plus the blend of the end heights.
     """
+    return swing_pose_between(p_from, swing_constants(p_from, p_to), phase, height_m, profile, ramp)
+
+
+def swing_constants(p_from: np.ndarray, p_to: np.ndarray) -> tuple:
+    """What :func:`swing_pose` needs of a step's two poses besides the phase: (p_to - p_from, the
+    yaw change wrapped to (-pi, pi]). A step computes them once (FootstepPlanner.feet_at)."""
+    return p_to - p_from, np.arctan2(np.sin(p_to[3] - p_from[3]), np.cos(p_to[3] - p_from[3]))
+
+
+def swing_pose_between(p_from: np.ndarray, consts: tuple, phase: float, height_m: float,
+                       profile: str = "quintic", ramp: float = 0.25) -> np.ndarray:
+    """:func:`swing_pose` from ``p_from`` and the step's :func:`swing_constants`."""
     phase = float(np.clip(phase, 0.0, 1.0))
     if profile == "quintic":
         s = smooth01(phase)
@@ -117,10 +142,10 @@ def swing_pose(p_from: np.ndarray, p_to: np.ndarray, phase: float, height_m: flo
         s = smooth_trapezoid01(phase, ramp)
     else:
         raise ValueError(f"swing profile must be one of {SWING_PROFILES}, got {profile!r}")
-    out = p_from + s * (p_to - p_from)
-    dyaw = np.arctan2(np.sin(p_to[3] - p_from[3]), np.cos(p_to[3] - p_from[3]))
+    delta, dyaw = consts
+    out = p_from + s * delta
     out[3] = p_from[3] + s * dyaw
-    out[2] += height_m * 0.5 * (1.0 - np.cos(2.0 * np.pi * phase))
+    out[2] += height_m * 0.5 * (1.0 - math.cos(2.0 * math.pi * phase))
     return out
 
 
@@ -137,10 +162,17 @@ class Step:
     support_pose: np.ndarray   # (4,) the standing foot
     frame: np.ndarray          # (3,) walking frame x, y, yaw after this step
     disp: np.ndarray           # (3,) frame displacement of this step (local dx, dy, dyaw)
+    # swing_constants(from_pose, to_pose), computed at the first swing sample (the poses never change)
+    swing_consts: Optional[tuple] = field(default=None, repr=False, compare=False)
 
     @property
     def support(self) -> int:
         return -self.swing
+
+
+def _t_start(step: Step) -> float:
+    """Bisection key of the planner's time-ordered step list."""
+    return step.t_start
 
 
 class FootstepPlanner:
@@ -273,19 +305,26 @@ class FootstepPlanner:
         """All planned steps that start before ``t_end`` (generated with the current command)."""
         if self._l0 is None:
             raise ValueError("FootstepPlanner.reset() must be called first")
+        self._generate_until(t_end)
+        # the steps are in time order (each starts where the one before ends), so the ones that
+        # start before t_end are a prefix: found by bisection, not by a scan of the whole run
+        return self._steps[:bisect.bisect_left(self._steps, t_end, key=_t_start)]
+
+    def _generate_until(self, t_end: float) -> None:
+        """Plan steps (with the current command) until one ends at or after ``t_end``."""
         while not self._steps or self._steps[-1].t_end < t_end:
             self._next_step()
-        return [s for s in self._steps if s.t_start < t_end]
 
     def step_at(self, t: float) -> Optional[Step]:
-        """The step whose interval contains ``t`` (None while still standing)."""
+        """The step whose interval contains ``t`` (None while still standing): the last one that
+        starts at or before ``t``."""
         if t < self._t_first:
             return None
-        steps = self.steps_until(t + 1e-9)
-        for s in reversed(steps):
-            if s.t_start <= t:
-                return s
-        return None
+        if self._l0 is None:
+            raise ValueError("FootstepPlanner.reset() must be called first")
+        self._generate_until(t + 1e-9)
+        k = bisect.bisect_right(self._steps, t, key=_t_start) - 1
+        return self._steps[k] if k >= 0 else None
 
     # ------------------------------------------------------------------ samples
     def feet_at(self, t: float) -> Tuple[np.ndarray, np.ndarray, int]:
@@ -299,7 +338,10 @@ class FootstepPlanner:
             swing_p, support = s.from_pose.copy(), 0
         else:
             phase = (t - s.t_lift) / max(s.t_end - s.t_lift, 1e-12)
-            swing_p, support = swing_pose(s.from_pose, s.to_pose, phase, self.height, self.profile, self.ramp), s.support
+            if s.swing_consts is None:
+                s.swing_consts = swing_constants(s.from_pose, s.to_pose)
+            swing_p = swing_pose_between(s.from_pose, s.swing_consts, phase, self.height, self.profile, self.ramp)
+            support = s.support
         if s.swing == LEFT:
             return swing_p, s.support_pose.copy(), support
         return s.support_pose.copy(), swing_p, support
@@ -320,20 +362,32 @@ class FootstepPlanner:
             return out
         steps = self.steps_until(float(ts.max()) + 1e-9)
         mid = 0.5 * (self.zmp_point(self._l0, LEFT) + self.zmp_point(self._r0, RIGHT))
-        starts = np.array([s.t_start for s in steps])
+        # only the steps from the one before the step at min(ts) on are needed (a step's reference
+        # starts from its predecessor's support point): a window, not the whole run's steps
+        t_min = float(ts.min())
+        first = max(bisect.bisect_right(steps, t_min, key=_t_start) - 2, 0) if math.isfinite(t_min) else 0
+        window = steps[first:]
+        if not window:                      # every sample before the first step
+            out[:] = mid
+            return out
+        starts = np.array([s.t_start for s in window])
         # support point of each step and the one before it
         sup = [self.zmp_point(s.support_pose, s.support) if s.swing != STAND else
-               0.5 * (self.zmp_point(s.from_pose, LEFT) + self.zmp_point(s.support_pose, RIGHT)) for s in steps]
-        for i, t in enumerate(ts):
-            k = int(np.searchsorted(starts, t, side="right")) - 1
-            if k < 0:
-                out[i] = mid
-                continue
-            s = steps[k]
-            prev = mid if k == 0 else sup[k - 1]
-            if t < s.t_lift and s.t_lift > s.t_start:
-                a = (t - s.t_start) / (s.t_lift - s.t_start)
-                out[i] = prev + a * (sup[k] - prev)
-            else:
-                out[i] = sup[k]
+               0.5 * (self.zmp_point(s.from_pose, LEFT) + self.zmp_point(s.support_pose, RIGHT)) for s in window]
+        ks = np.searchsorted(starts, ts, side="right") - 1      # index into window
+        # per sample: the support point P of its step and the point Q it starts from (mid before
+        # the first step); in a double support that has a duration, Q + a (P - Q), a = the fraction
+        # of it elapsed; else P. Whole columns at once, the same operations per element as a loop.
+        pts = np.vstack([mid[None, :], np.asarray(sup)])        # row 0: mid; row k + 1: sup[k]
+        before = ks < 0                                          # before the first step (first == 0)
+        kk = np.where(before, 0, ks)
+        P = pts[kk + 1]
+        Q = pts[kk]       # sup[k - 1], or mid for the run's first step (k == 0 only when first == 0)
+        t_st = starts[kk]
+        t_li = np.array([s.t_lift for s in window])[kk]
+        ramp = (ts < t_li) & (t_li > t_st)
+        a = (ts[ramp] - t_st[ramp]) / (t_li[ramp] - t_st[ramp])
+        out[:] = P
+        out[ramp] = Q[ramp] + a[:, None] * (P[ramp] - Q[ramp])
+        out[before] = mid
         return out

@@ -270,14 +270,16 @@ class ZmpPreviewGait:
         com = np.empty((n, 3))
         vel = np.empty((n, 2))
         acc = np.empty((n, 2))
-        for i in range(n_pred):
-            x, u = xs[i], us[i]
-            for j, tau in enumerate(taus):
-                r = i * sub + j
-                ts[r] = self._t(self._k + i) + tau
-                com[r, :2] = x[0] + x[1] * tau + x[2] * tau ** 2 / 2 + u * tau ** 3 / 6
-                vel[r] = x[1] + x[2] * tau + u * tau ** 2 / 2
-                acc[r] = x[2] + u * tau
+        # sample r = i*sub + j: interval i (state xs[i], jerk us[i]) at tau_j; whole columns at once,
+        # each element by the same operations in the same order as a loop over (i, j) would
+        X = np.asarray(xs)                  # (n_pred, 3, 2)
+        U = np.asarray(us)                  # (n_pred, 2)
+        t_i = self._t(self._k + np.arange(n_pred))
+        for j, tau in enumerate(taus):
+            ts[j::sub] = t_i + tau
+            com[j::sub, :2] = X[:, 0] + X[:, 1] * tau + X[:, 2] * tau ** 2 / 2 + U * tau ** 3 / 6
+            vel[j::sub] = X[:, 1] + X[:, 2] * tau + U * tau ** 2 / 2
+            acc[j::sub] = X[:, 2] + U * tau
         com[:, 2] = self._ground_z + self.h
         zmp = cart_table_zmp(com[:, :2], acc, self.h, self.g)
         dcm = com[:, :2] + vel / self.omega
