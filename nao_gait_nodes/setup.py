@@ -10,11 +10,11 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["config/*.yaml", "model/*.xml", "model/*.yaml"]},
+    package_data={PACKAGE: ["config/*.yaml", "config/*.npz", "model/*.xml", "model/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/config", sorted(glob(PACKAGE + "/config/*.yaml"))),
+        ("share/" + PACKAGE + "/config", sorted(glob(PACKAGE + "/config/*.yaml") + glob(PACKAGE + "/config/*.npz"))),
         ("share/" + PACKAGE + "/launch", sorted(glob("launch/*.launch.py"))),
         ("share/" + PACKAGE + "/foxglove", sorted(glob("foxglove/*.json"))),
     ],

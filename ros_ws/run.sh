@@ -11,7 +11,7 @@ usage() {
   cat <<USAGE
 Usage: ros_ws/run.sh [options]
 
-  --gait NAME        zmp_preview | lipm3d | walk2014 | mode_planner | dmp   (default zmp_preview; dmp: the learned primitives, ignores --vx/--vy/--wz)
+  --gait NAME        zmp_preview | lipm3d | walk2014 | mode_planner | dmp   (default zmp_preview; dmp: the learned primitives with PoWER's weights, ignores --vx/--vy/--wz)
   --vx V --vy V --wz W   walk command [m/s, m/s, rad/s]       (default 0.1 0 0)
   --duration S       sim seconds to walk, > 0                   (default 10)
   --push-at S        scripted push at sim time S [s]            (default: none)

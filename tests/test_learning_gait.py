@@ -38,3 +38,20 @@ def test_dmp_gait_in_registry_plans_the_concatenated_primitives():
     assert end[0] > 0.25 and end[1] > 0.2                      # forward, then sideward
     p = g.plan(1.0, sk._dummy_state(1.0))
     assert p.ankle_offset.shape == (len(p.t_s), 2)
+
+
+def test_default_dmp_gait_plays_powers_weights_and_walks_past_the_demonstrations_fall():
+    """run.sh --gait dmp: the default weights_file is the shipped PoWER result (config/
+    dmp_power_weights.npz), which walks where the primitives from the demonstrations fall (6.19 s,
+    1.5 s into the sideward segment, README "Learned walking"); a missing file is a clear error."""
+    import pytest
+    from nao_gait_nodes.evaluation.batch import run_scenario
+    from nao_gait_nodes.learning.gait import DmpGait
+    assert DmpGait().cfg["weights_file"] == "dmp_power_weights.npz"
+    with pytest.raises(ValueError, match="no such file"):
+        DmpGait({"weights_file": "no_such_weights.npz"})
+    demo = run_scenario({"duration_s": 7.0}, {"gait": "dmp", "gait_config": {"weights_file": None}})
+    assert demo.fallen is not None and 5.5 < demo.fallen < 7.0
+    learned = run_scenario({"duration_s": 7.0}, {"gait": "dmp"})
+    assert learned.fallen is None
+    assert learned.com[-1, 1] - learned.com[0, 1] > 0.05       # it is walking the sideward segment (left)

@@ -94,7 +94,14 @@ gait:
   hip_yaw_pitch: zero
   single_support_height_m: 0.002
   swing_detect_height_m: 0.008  # a swing is a run above the value before that rises above this somewhere
-  weights_file: null            # null: learn from the generated demonstrations; else an .npz from `learn`
+  # The primitives' weights: null = as learned from the generated demonstrations (the thesis's "before":
+  # with the V6 DS6 motors the scenario falls at 6.19 s, 1.5 s into the sideward segment); else an .npz
+  # from `learn` (a relative path: from the working directory, else from this config directory).
+  # Default: dmp_power_weights.npz here, PoWER's mean w_20 of the sideward primitive from the README's
+  # `learn` run (a copy of results/learning/power_weights.npz, 2026-12-15; R = 326.1, the scenario walks
+  # without a fall), so that `run.sh --gait dmp` plays the walking the thesis ends with: learned, then
+  # improved by PoWER. The straight primitive and the kick keep their demonstrated weights.
+  weights_file: dmp_power_weights.npz
   walk2014_feedback: true       # Walk2014's filtered-gyro feedback on the support ankle (its config's gains, but the pitch gain:)
   walk2014_k_ankle_pitch: -0.02 # the pitch gain the dmp gait was measured with (walk2014.yaml's k_ankle_pitch); its own key so
                                 # that a change of Walk2014's gain (issue 8 part K: its sign anti-damps the sagittal sway, +0.02

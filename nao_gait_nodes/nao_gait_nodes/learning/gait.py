@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import functools
 import math
+from pathlib import Path
 from typing import Dict, List, Optional
 
 import numpy as np
 
+from nao_gait_nodes import CONFIG_DIR
 from nao_gait_nodes.gaits.footsteps import load_config, smooth01
 from nao_gait_nodes.gaits.gait_api import Plan, RobotState, standing_plan
 from nao_gait_nodes.control.kinematics import LegKinematics
@@ -44,11 +46,25 @@ def _learned(kind: str) -> D.DMP:
     return D.learn(q, float(grid[1] - grid[0]), name=kind)
 
 
+def weights_file_path(weights_file: str) -> Path:
+    """gait.weights_file as a path: as given when it exists (absolute, or relative to the working
+    directory), else in the package's config directory (where the shipped PoWER weights live)."""
+    p = Path(weights_file)
+    if p.is_file():
+        return p
+    q = CONFIG_DIR / p
+    if not p.is_absolute() and q.is_file():
+        return q
+    raise ValueError(f"gait.weights_file {weights_file!r}: no such file (looked in the working directory"
+                     f"{'' if p.is_absolute() else ' and in ' + str(CONFIG_DIR)}); an .npz written by `learn`, "
+                     "or null for the primitives learned from the demonstrations")
+
+
 def learned_primitives(names, weights_file: Optional[str] = None) -> List[D.DMP]:
     """The primitives ``names``; weights replaced by those in ``weights_file`` (.npz of ``learn``)."""
     dmps = [_learned(n) for n in names]
     if weights_file:
-        data = np.load(weights_file)
+        data = np.load(weights_file_path(weights_file))
         out = []
         for d in dmps:
             key = f"weights_{d.name}"

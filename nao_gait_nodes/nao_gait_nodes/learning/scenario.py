@@ -18,8 +18,9 @@ def run(weights_file: Optional[str] = None, extra_s: float = 1.5, gait_config: O
     from nao_gait_nodes.evaluation.batch import run_scenario
     from .gait import DmpGait
     gc = dict(gait_config or {})
-    if weights_file:
-        gc["weights_file"] = str(weights_file)
+    # no weights_file: the primitives from the demonstrations (the thesis's "before"), not the
+    # gait's default (the shipped PoWER weights); a gait_config weights_file is kept
+    gc["weights_file"] = str(weights_file) if weights_file else gc.get("weights_file")
     g = DmpGait(gc or None)
     log = run_scenario({"duration_s": g.duration_s + float(g.cfg["start_delay_s"]) + extra_s},
                        {"gait": "dmp", "gait_config": gc})
