@@ -98,6 +98,7 @@ stabilizer's servo-sag feed-forward, on for lipm3d: steps 0.201 s).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -230,6 +231,7 @@ def step_duration(x0y: float, x0y_next: float, origin_distance_m: float, k_c: fl
     return StepDurationResult(te, tb_of(te), max_iterations, False, residual(te))
 
 
+@functools.lru_cache(maxsize=1024)
 def apex_for_duration(distance_in_m: float, distance_out_m: float, step_duration_s: float,
                       k_c: float) -> float:
     """Apex distance x_0y that makes a phase last ``step_duration_s`` in periodic walking.
@@ -238,6 +240,9 @@ def apex_for_duration(distance_in_m: float, distance_out_m: float, step_duration
     apex distances on both pendulums, lasts (arcosh(D_in/2x_0) + arcosh(D_out/2x_0))/k_c
     (from the connection conditions with x_0y = x̄_0y). Solved for x_0 by bisection;
     for D_in = D_out = D this is x_0 = D / (2 cosh(k_c T / 2)).
+
+    A pure function of its four floats, memoised: every 20 ms plan asks again for the phases it
+    planned before (the same pendulum origins while the command holds), 36 bisection steps each.
     """
     if min(distance_in_m, distance_out_m, step_duration_s, k_c) <= 0:
         raise ValueError("apex_for_duration: distances, duration and k_c must be positive")
