@@ -715,7 +715,8 @@ def test_fast_cycle_parts_of_issue9p_equal_their_references():
     planner_jit.pairwise_sum is np.sum (signed zeros, every split length), planner_jit.timing_terms is
     template_torque / zmp_torque_factor / m (g + z_dd) / the flight mask / the held virtual torque,
     modes.with_durations is with_poses with durations alone, _Problem._J_kernels is cost_and_parts'
-    cost (both models, every mode, pushed cycles), and the constant pendulums kept across cycles
+    cost (both models, every mode, pushed cycles; where Numba compiles, the only case the planner
+    calls it), and the constant pendulums kept across cycles
     (PlannerContext.pendulum_cache, also when its bound empties it every cycle) change no result."""
     from mode_planner_node import planner_jit
     from mode_planner_node.cyclic_gait import zmp_torque_factor
@@ -756,7 +757,7 @@ def test_fast_cycle_parts_of_issue9p_equal_their_references():
                          s.ds_ratio) for s in a] == \
                        [(s.side, s.pose.tobytes(), s.t_start.hex(), float(s.T).hex(), s.mode, s.zmp_from.tobytes(),
                          s.ds_ratio) for s in b]
-                for approx in (False, True):
+                for approx in ((False, True) if pb._jit else ()):     # (NAO_JIT=0: the planner never calls it)
                     for steps in (a, with_poses(a, {1: a[1].pose + rng.normal(0, 0.02, 2)}, {}, ctx.cfg)):
                         try:
                             want = pb.cost_and_parts(steps, approx)[0]
@@ -766,7 +767,7 @@ def test_fast_cycle_parts_of_issue9p_equal_their_references():
                             continue
                         assert pb._J_kernels(steps, approx).hex() == float(want).hex(), (mode, approx)
                         checked += 1
-    assert checked > 100
+    assert checked > 100 or not planner_jit.ENABLED
     # the cross-cycle pendulums: a context that planned other cycles first, and one whose bound
     # empties the cache all the time, plan every cycle as a fresh context does
     warm, tiny = PlannerContext.build(), PlannerContext.build({"pendulum_cache_entries": 1})
