@@ -28,6 +28,11 @@ kernel                    reference (equation)
 ``cyclic_residual``       after eq. (9)'s and (13)'s products (NumPy's BLAS): the rest of
                           ``cyclic_gait.solve_cyclic`` (eqs. 10, 12, 14), eq. (15), the flywheel
                           and the squared residual of eq. (19) (``planner._Problem._residual``)
+                          and its cost J (the sum: ``pairwise_sum``)
+``pairwise_sum``          ``np.sum`` of a contiguous array: NumPy's pairwise summation
+``timing_arrays``         a timing's ``cyclic_gait.template_torque``, ``zmp_torque_factor``,
+                          eq. (15)'s m (g + z_dd) and flight mask, and the held virtual torque
+                          (``planner._Timing.build``)
 ========================  ======================================================================
 
 ``NAO_JIT=0`` (nao_sim_bridge.jit): these functions are plain Python (same numbers, slower than
