@@ -18,7 +18,7 @@ and dealt out by the last cycle's times).
 REV (its mode_planner_node package from `git archive`, in a worker process that times each cycle
 itself, between the others) and its process evaluator (the first of ``--processes``), checked bit
 for bit against today's; e.g. ``--against cf2c2c8,HEAD`` (before issue 9 part F, and the committed
-code under the same conditions: a worker process of its own costs the same code ~15-30 % here).
+code under the same conditions: a worker process of its own costs the same code ~20-30 % here).
 """
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def main(argv=None):
     ap.add_argument("--against", metavar="REV[,REV...]", help="also time the serial planner of these git revisions "
                     "(comma list), and their process evaluators with the first of --processes; a revision's serial "
                     "planner runs in a process of its own, so compare revisions with each other (e.g. "
-                    "--against cf2c2c8,HEAD): that process alone made the same code ~1.15-1.3x slower than the "
+                    "--against cf2c2c8,HEAD): that process alone made the same code ~1.2-1.3x slower than the "
                     "in-process serial here")
     a = ap.parse_args(argv)
     modes = ["walk", "run", "hop"]
