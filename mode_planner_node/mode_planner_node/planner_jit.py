@@ -294,8 +294,8 @@ def pairwise_sum(a, lo, n):
     """NumPy's sum of the n doubles a[lo:lo + n] of a flat array (numpy/_core/src/umath/loops_utils.h.src,
     pairwise_sum: below 8 a running sum, up to 128 eight running sums combined as a tree, above that
     the sum of the two halves, the first rounded down to a multiple of 8), so np.sum(x) of a contiguous
-    x bit for bit (tested; the reduction adds it to +0.0, so a sum of -0.0 is +0.0). The halving is NumPy's recursion written with a stack (a recursive
-    function would not load from Numba's cache)."""
+    x bit for bit (tested; the reduction adds it to +0.0, so a sum of -0.0 is +0.0). The halving is
+    NumPy's recursion written with a stack (a recursive function loaded from Numba's cache crashed)."""
     if n <= 128:
         return 0.0 + _pairwise_block(a, lo, n)        # (np.add.reduce starts from its identity, +0.0)
     st_lo = np.empty(128, np.int64)
