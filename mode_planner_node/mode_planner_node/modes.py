@@ -276,22 +276,54 @@ def footstep_box(support: Step, nominal: np.ndarray, side: int, lim: ModeLimits)
     return lo, hi
 
 
+_ZERO_SHIFT = np.zeros(2)
+_ZERO_SHIFT.flags.writeable = False
+_ZMP_OFFSETS = {}
+
+
+def _zmp_offset(x_m: float) -> np.ndarray:
+    """The ZMP's offset (x_m, 0) from a sole as a read-only array, made once per value."""
+    zoff = _ZMP_OFFSETS.get(x_m)
+    if zoff is None:
+        zoff = _ZMP_OFFSETS[x_m] = np.array([x_m, 0.0])
+        zoff.flags.writeable = False
+    return zoff
+
+
 def with_poses(steps: List[Step], poses: dict, durations: dict, cfg: dict) -> List[Step]:
     """A copy of ``steps`` with step i's pose / duration replaced (later steps re-timed and their
     ZMP start points and, for the cyclic steps, poses shifted along with the modified one)."""
-    zoff = np.array([float(cfg["zmp_offset_x_m"]), 0.0])
+    zoff = _zmp_offset(float(cfg["zmp_offset_x_m"]))
     out = []
-    shift = np.zeros(2)
+    shift = _ZERO_SHIFT
+    prev = None
     for i, s in enumerate(steps):
-        t0 = out[-1].t_end if out else s.t_start
         T = durations.get(i, s.T)
         if i in poses:
             shift = np.asarray(poses[i], float) - s.pose
             pose = np.asarray(poses[i], float)
         else:
             pose = s.pose + shift if i > 0 else s.pose
-        zf = out[-1].pose + zoff if out else s.zmp_from
+        if prev is None:
+            t0, zf = s.t_start, s.zmp_from
+        else:
+            t0, zf = prev.t_start + prev.T, prev.pose + zoff
         # Step(...) rather than dataclasses.replace: the same fields, a third of the cost (~10 % of a
         # planner cycle went to replace's field introspection)
-        out.append(Step(side=s.side, pose=pose, t_start=t0, T=T, mode=s.mode, zmp_from=zf, ds_ratio=s.ds_ratio))
+        prev = Step(s.side, pose, t0, T, s.mode, zf, s.ds_ratio)      # (positional: half the cost of keywords)
+        out.append(prev)
+    return out
+
+
+def with_durations(template: List[Step], durations: dict) -> List[Step]:
+    """``with_poses(steps, {}, durations, cfg)`` given ``template = with_poses(steps, {}, {}, cfg)``:
+    the template's steps with step i's duration replaced and the later ones re-timed. A duration
+    moves no pose or ZMP start point, so the steps keep the template's arrays (the same values
+    with_poses computes for each, shared rather than recomputed; never written in place)."""
+    out = []
+    prev = None
+    for i, s in enumerate(template):
+        t0 = s.t_start if prev is None else prev.t_start + prev.T
+        prev = Step(s.side, s.pose, t0, durations.get(i, s.T), s.mode, s.zmp_from, s.ds_ratio)
+        out.append(prev)
     return out

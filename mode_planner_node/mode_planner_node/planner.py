@@ -22,8 +22,8 @@ from .cyclic_gait import (ConstantPendulumFactors, cyclic_factors, solve_cyclic,
                           zmp_torque_factor)
 from .ltvip import discretize
 from . import planner_jit
-from .modes import (CONTACT_NONE, Step, build_timeline, footstep_box, mode_limits,
-                    nominal_steps, timeline_skeleton, timing_key, with_poses)
+from .modes import (CONTACT_NONE, Step, Timeline, build_timeline, footstep_box, mode_limits,
+                    nominal_steps, timeline_skeleton, timing_key, with_durations, with_poses)
 from .ranking import energy_cost
 from .step_modification import descend
 from .torque_limits import (Flywheel, friction_limit, ground_room, limit_support, upper_body_pitch_inertia,
@@ -39,6 +39,9 @@ class PlannerContext:
     limits: dict
     flywheel: Flywheel
     sole_box: np.ndarray = None     # planner_jit.sole_box of the sole (the timeline kernel's foot_box offsets)
+    # the constant-height pendulums' (A, B, cyclic factors) across cycles (_Problem._pendulum): a function
+    # of (height, height acceleration, samples) alone, so every cycle's candidates reuse them
+    pendulum_cache: dict = field(default_factory=dict)
 
     @classmethod
     def build(cls, config: Optional[dict] = None) -> "PlannerContext":
@@ -60,6 +63,14 @@ class PlannerContext:
         if cfg["cycle_cache"] and planner_jit.ENABLED:   # the fast cycle's kernels: loaded now, not in the first cycle
             planner_jit.warm_up(cfg, limits, box)
         return cls(cfg=cfg, mass_kg=m, sole=sole, limits=limits, flywheel=fw, sole_box=box)
+
+    def share(self, key, value):
+        """Keep ``value`` in :attr:`pendulum_cache` under ``key`` (at most ``pendulum_cache_entries``:
+        a full cache starts afresh) and return it."""
+        if len(self.pendulum_cache) >= int(self.cfg["pendulum_cache_entries"]):
+            self.pendulum_cache.clear()
+        self.pendulum_cache[key] = value
+        return value
 
 
 def _return_hz(cfg: dict):
@@ -183,6 +194,11 @@ class _Problem:
         # (Flywheel.distribute_with_return, issue 9 part G: the NumPy code)
         self._jit = self._cache is not None and planner_jit.ENABLED and ctx.flywheel.return_hz is None
         self._costs, self._parts = {}, {}       # within-cycle memo of evaluated candidates
+        self._kept = {}                         # _J_kernels' outputs of the exact ones
+        self._wheel = (planner_jit.wheel_args(ctx.flywheel, self.dt, inp.theta0, inp.theta_d0) if self._jit
+                       else None)           # the kernels' flywheel arguments (the cycle's)
+        self._other_pose = np.asarray(inp.other_pose, float)
+        self._zmp_offset_x = float(cfg["zmp_offset_x_m"])
 
     def _skeleton(self, steps):
         """The timeline's pose-free part (modes.timeline_skeleton; its kernel, planner_jit), cached
@@ -199,22 +215,32 @@ class _Problem:
 
     def _pendulum(self, z, z_dd, m, g, k_c0, k_ce):
         """(A, B, cyclic factors) of eq. (5) for this height profile, cached within the cycle; a
-        constant profile (every approximate-model candidate) shares its factors across timings
-        (cyclic_gait.ConstantPendulumFactors)."""
+        constant profile (every approximate-model candidate, walking at z0) shares its factors across
+        timings (cyclic_gait.ConstantPendulumFactors) and across cycles (PlannerContext.pendulum_cache:
+        they depend on the height, its acceleration and the sample count alone; at most
+        ``pendulum_cache_entries`` kept, then it starts afresh)."""
         if self._cache is None:
             A, B = discretize(z, z_dd, m, self.dt, g)
             return A, B, None
         key = (z.tobytes(), z_dd.tobytes())
         hit = self._cache.get(key)
         if hit is None:
-            A, B = discretize(z, z_dd, m, self.dt, g)
-            const = None
-            if np.all(z == z[0]) and np.all(z_dd == z_dd[0]):
-                ckey = ("constant pendulum", z[:1].tobytes(), z_dd[:1].tobytes())
-                const = self._cache.get(ckey)
-                if const is None:
-                    const = self._cache[ckey] = ConstantPendulumFactors(A, B)
-            hit = self._cache[key] = (A, B, {}, const)
+            shared = self.ctx.pendulum_cache if (len(z) and np.all(z == z[0]) and np.all(z_dd == z_dd[0])) else None
+            if shared is not None:
+                hit = shared.get(key)
+            if hit is None:
+                A, B = discretize(z, z_dd, m, self.dt, g)
+                const = None
+                if shared is not None:
+                    ckey = ("constant pendulum", z[:1].tobytes(), z_dd[:1].tobytes())
+                    const = shared.get(ckey)
+                    if const is None:
+                        const = self.ctx.share(ckey, ConstantPendulumFactors(A, B))
+                    A.flags.writeable = B.flags.writeable = False     # shared by later cycles: never written
+                hit = (A, B, {}, const)
+                if shared is not None:
+                    self.ctx.share(key, hit)
+            self._cache[key] = hit
         A, B, fac, const = hit
         f = fac.get((k_c0, k_ce))
         if f is None:
@@ -222,6 +248,19 @@ class _Problem:
             f = fac[(k_c0, k_ce)] = (const(len(A), k_c0, k_ce) if const is not None
                                      else factors(A, B, k_c0, k_ce))
         return A, B, f
+
+    def _lti_profile(self, n: int):
+        """The approximate model's height profile over n samples: z = z0, z_dd = 0 (read-only arrays,
+        kept with the constant pendulums across cycles in the fast cycle)."""
+        shared = self.ctx.pendulum_cache if self._cache is not None else None
+        key = ("lti profile", n)
+        hit = shared.get(key) if shared is not None else None
+        if hit is None:
+            hit = (np.full(n, float(self.ctx.cfg["z0_m"])), np.zeros(n))
+            if shared is not None:
+                hit[0].flags.writeable = hit[1].flags.writeable = False
+                self.ctx.share(key, hit)
+        return hit
 
     def _timing(self, steps4, approx: bool) -> "_Timing":
         """Everything of eq. (19)'s cost that the footsteps do not change, cached by timing."""
@@ -268,6 +307,8 @@ class _Problem:
         memo = self._memo(steps, approx)
         if memo is not None and memo in self._parts:
             return self._parts[memo]
+        if memo is not None and memo in self._kept:      # costed by _J_kernels: its kernel outputs
+            return self._parts_of_kept(memo)
         tm = self._timing(steps[:4], approx)
         tl, lo, hi = self._timeline(steps[:4], tm)
         tau_des = tm.zmp_torque * tl.p_des                          # cyclic_gait.zmp_torque (eq. 3)
@@ -282,13 +323,25 @@ class _Problem:
         else:       # eqs. 10-19 after eq. (9)'s products in one kernel (planner_jit.cyclic_cost): same numbers
             Js, sol, tau_gr, p_gr, tau_w, theta, theta_d = planner_jit.cyclic_cost(
                 tm, tau_des, steps[2].pose, steps[4].pose, ctx.flywheel, self.dt, inp.theta0, inp.theta_d0,
-                lo, hi, m, g)
+                lo, hi, m, g, wheel=self._wheel)
             J = float(Js[0])
         out = J, dict(tl=tl, A=tm.A, B=tm.B, sol=sol, tau_gr=tau_gr, p_gr=p_gr, tau_w=tau_w, theta=theta,
                       theta_d=theta_d, z=tm.z, z_dd=tm.z_dd, k_c0=tm.k_c0)
         if memo is not None:
             self._parts[memo] = out
         return out
+
+    def _parts_of_kept(self, memo):
+        """cost_and_parts of a candidate :meth:`_J_kernels` costed (its kernel outputs, kept)."""
+        tm, p, lo, hi, J, dcm, out, q_free = self._kept.pop(memo)
+        _, sol, tau_gr, p_gr, tau_w, theta, theta_d = planner_jit.cyclic_outputs(tm, J, dcm, out, q_free, True, True)
+        sk = tm.sk
+        tl = Timeline(t=sk.t, z=sk.z, z_dd=sk.z_dd, p_des=p[0], box_lo=lo[0], box_hi=hi[0], contact=sk.contact,
+                      step_of=sk.step_of, k_start=sk.k_start, z_end=sk.z_end, v_end=sk.v_end)
+        res = self._parts[memo] = float(J[0]), dict(tl=tl, A=tm.A, B=tm.B, sol=sol, tau_gr=tau_gr, p_gr=p_gr,
+                                                     tau_w=tau_w, theta=theta, theta_d=theta_d, z=tm.z, z_dd=tm.z_dd,
+                                                     k_c0=tm.k_c0)
+        return res
 
     def _memo(self, steps, approx):
         """Key of a candidate (what its cost reads from the steps) for the within-cycle memo of
@@ -306,12 +359,35 @@ class _Problem:
             if hit is not None:
                 return hit
         try:
-            J = self.cost_and_parts(steps, approx)[0]
+            J = self._J_kernels(steps, approx, memo) if self._jit else self.cost_and_parts(steps, approx)[0]
         except (ValueError, np.linalg.LinAlgError):
             J = math.inf
         if memo is not None:
             self._costs[memo] = J
         return J
+
+    def _J_kernels(self, steps, approx, memo=None) -> float:
+        """Eq. (19) of one candidate by the kernels, the cost alone: the numbers of
+        :meth:`cost_and_parts` (the candidate as a stack of one, as :meth:`_J_stacked`), without
+        building its Timeline and CyclicSolution; an exact candidate (``memo``: its key) keeps its
+        kernel outputs, from which cost_and_parts builds them if it becomes the plan."""
+        ctx, inp = self.ctx, self.inp
+        steps4 = steps[:4]
+        tm = self._timing(steps4, approx)
+        kb, kf, has_ds, ds, a = tm.sk.kernel_args
+        n = tm.n
+        p, lo, hi = np.empty((3, 1, n, 2))
+        places = np.array([[s.pose for s in steps4], [s.zmp_from for s in steps4],
+                           [steps[2].pose, steps[4].pose, steps[2].pose, steps[4].pose]], float)  # (3, 4, 2)
+        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, places[0:1], places[1:2],
+                                   np.array([s.side for s in steps4], dtype=np.int64), self._other_pose,
+                                   self._zmp_offset_x, ctx.sole_box, p, lo, hi)
+        lo, hi = tm.model_boxes(lo, hi)
+        s_c0, s_ce = places[2, 0:1], places[2, 1:2]        # (1, 2): f_2 and f_4 (the cyclic gait's s_c0, s_ce)
+        J, dcm, out, q_free = planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, s_c0, s_ce, lo, hi, self._wheel)
+        if memo is not None:
+            self._kept[memo] = (tm, p, lo, hi, J, dcm, out, q_free)
+        return float(J[0])
 
     def J_many(self, candidates: List[List[Step]], approx=False) -> np.ndarray:
         """Eq. (19) of several candidates; those that share one timing (the footstep candidates of
@@ -328,17 +404,21 @@ class _Problem:
             return np.array([self.J(c, approx) for c in candidates])
 
     def _J_stacked(self, candidates, approx):
-        ctx, cfg, inp = self.ctx, self.ctx.cfg, self.inp
-        g, m = float(cfg["g_mps2"]), ctx.mass_kg
-        tm = self._timing(candidates[0][:4], approx)
-        p_des, lo, hi = planner_jit.timeline_poses_many([c[:4] for c in candidates], tm.sk, ctx.cfg, ctx.sole_box,
-                                                        inp.other_pose)   # ValueError: other feet
+        ctx = self.ctx
+        steps4 = [c[:4] for c in candidates]
+        sides = [s.side for s in steps4[0]]
+        if any([s.side for s in c] != sides for c in steps4):       # (planner_jit.timeline_poses_many's rule)
+            raise ValueError("stacked candidates need one timing and one foot order")
+        tm = self._timing(steps4[0], approx)
+        C, n = len(candidates), tm.n
+        kb, kf, has_ds, ds, a = tm.sk.kernel_args
+        p, lo, hi = np.empty((3, C, n, 2))
+        places = np.array([[[s.pose for s in c] for c in steps4], [[s.zmp_from for s in c] for c in steps4]], float)
+        planner_jit.timeline_poses(kb, kf, has_ds, ds, a, places[0], places[1], np.array(sides, dtype=np.int64),
+                                   self._other_pose, self._zmp_offset_x, ctx.sole_box, p, lo, hi)
         lo, hi = tm.model_boxes(lo, hi)
-        tau_des = tm.zmp_torque * p_des
-        s_c0 = np.array([c[2].pose for c in candidates])
-        s_ce = np.array([c[4].pose for c in candidates])
-        J = planner_jit.cyclic_cost(tm, tau_des, s_c0, s_ce, ctx.flywheel, self.dt, inp.theta0, inp.theta_d0,
-                                    lo, hi, m, g)[0]
+        cyc = np.array([[c[2].pose for c in candidates], [c[4].pose for c in candidates]], float)   # (2, C, 2)
+        J = planner_jit.cyclic_cost_stacked(tm, tm.zmp_torque * p, cyc[0], cyc[1], lo, hi, self._wheel)[0]
         for steps, Jc in zip(candidates, J):
             memo = self._memo(steps, approx)
             if memo is not None:
@@ -369,8 +449,7 @@ class _Timing:
     zmp_torque: np.ndarray          # (n, 1): tau_des = this * p_des
     box_from: Optional[np.ndarray]  # approximate model: the sample whose support box each sample uses
     cached: bool                    # within the cycle cache (else built for one candidate)
-    jit_args: Optional[tuple] = None    # planner_jit.cyclic_cost's per-timing arguments (filled there)
-    jit_wheel: Optional[tuple] = None
+    jit_args: Optional[tuple] = None    # planner_jit.timing_args (the kernels' per-timing arguments)
 
     def model_boxes(self, lo, hi):
         """The support boxes (..., n, 2) of the model: the timeline's, or for the approximate model
@@ -391,8 +470,7 @@ class _Timing:
         k_c0, k_ce = int(sk.k_start[2]), int(sk.k_start[4])
         box_from = None
         if approx:               # the LTI pendulum of [8]: constant height, always in contact
-            z = np.full(n, float(cfg["z0_m"]))
-            z_dd = np.zeros(n)
+            z, z_dd = pb._lti_profile(n)
             contact = np.maximum(sk.contact, 1)
             air = sk.contact == CONTACT_NONE
             box_from = np.arange(n) if air.any() else None
@@ -403,13 +481,22 @@ class _Timing:
         A, B, fac = pb._pendulum(z, z_dd, m, g, k_c0, k_ce)
         if fac is None:
             fac = cyclic_factors(A, B, k_c0, k_ce)
-        tau_virt = np.zeros((n, 2))
-        tau_virt[:min(pb.n_virt, k_c0)] = pb.tau_virt_vec
-        tmpl = template_torque(contact, z_dd, m, g, k_c0, float(cfg["template_single_support_weight"]))
+        w_single = float(cfg["template_single_support_weight"])
+        if pb._jit:         # template torque, eq. (3)'s factor, eq. (15)'s m (g + z_dd) and the held tau_virt
+            tmpl, zmp_t, f_z, air, tau_virt = planner_jit.timing_terms(contact, z_dd, m, g, k_c0, w_single,
+                                                                       pb.n_virt, pb.tau_virt_vec)
+        else:
+            tau_virt = np.zeros((n, 2))
+            tau_virt[:min(pb.n_virt, k_c0)] = pb.tau_virt_vec
+            tmpl = template_torque(contact, z_dd, m, g, k_c0, w_single)
+            zmp_t = zmp_torque_factor(m, g, z_dd)
         terms = target_gait_terms(fac, inp.x0, tau_virt, tmpl, k_c0)
-        return cls(sk=sk, n=n, k_c0=k_c0, k_ce=k_ce, z=z, z_dd=z_dd, contact=contact, A=A, B=B, fac=fac,
-                   tmpl=tmpl, tau_virt=tau_virt, terms=terms, zmp_torque=zmp_torque_factor(m, g, z_dd),
-                   box_from=box_from, cached=skeleton is not None)
+        tm = cls(sk=sk, n=n, k_c0=k_c0, k_ce=k_ce, z=z, z_dd=z_dd, contact=contact, A=A, B=B, fac=fac,
+                 tmpl=tmpl, tau_virt=tau_virt, terms=terms, zmp_torque=zmp_t,
+                 box_from=box_from, cached=skeleton is not None)
+        if pb._jit:
+            tm.jit_args = (float(fac.lambda_q), terms.q_template, terms.tau_virt, terms.tau_template, k_c0, f_z, air)
+        return tm
 
 
 def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
@@ -439,10 +526,10 @@ def evaluate_mode(inp: PlannerInput, mode: str, ctx: PlannerContext,
                 lo_i = max(lo_i, inp.t_now - steps[0].t_start + pb.dt + lim.flight_s)
             lo.append(lo_i)
             hi.append(max(lim.step_T_max_s, lo_i))
-        base = steps
+        base = with_poses(steps, {}, {}, cfg)       # (what every at_T shares: modes.with_durations)
 
         def at_T(v):
-            return with_poses(base, {}, {i: float(T) for i, T in zip(idx, v)}, cfg)
+            return with_durations(base, {i: float(T) for i, T in zip(idx, v)})
         v0 = np.array([steps[i].T for i in idx])
         v, J2, ne = descend(lambda v: pb.J(at_T(v)), lambda v: pb.J(at_T(v), approx=True), v0,
                             np.array(lo), np.array(hi), [float(mc["dT_s"])] * len(idx),
@@ -495,20 +582,25 @@ def _trajectory(res: ModeResult, pb: _Problem, parts: dict) -> None:
     h = min(len(tl.t), max(2, int(round(float(cfg["plan_horizon_s"]) / pb.dt)) + 1))
     A, B = parts["A"], parts["B"]
     tau = parts["tau_gr"] + parts["tau_w"]
-    x = np.zeros((h, 2, 2))
-    x[0] = inp.x0
     n_fric = 0
-    # the scalars as Python floats (the same doubles as NumPy's scalars, without their call overhead);
-    # eq. (5)'s product stays NumPy's (its BLAS rounds A[k] @ x with a fused multiply-add)
-    tau_l, z_l, zdd_l = tau[:h].tolist(), tl.z[:h].tolist(), tl.z_dd[:h].tolist()
+    # the scalars as Python floats (the same doubles as NumPy's scalars and elementwise operations,
+    # without their call overhead); eq. (5)'s product A[k] x stays NumPy's BLAS (it rounds with a fused
+    # multiply-add): ndarray.dot, the same dgemv as the @ operator (measured: identical on 2e5 random
+    # products), a third of its call cost; the rest of eq. (5), + B[k] u, in floats
+    tau_l, z_l, zdd_l, B_l = tau[:h].tolist(), tl.z[:h].tolist(), tl.z_dd[:h].tolist(), B[:h].tolist()
+    x0 = np.array(inp.x0, float)
+    xs = ([x0[0]], [x0[1]])                  # per axis the states [position, velocity] of samples 0..h-1
     for k in range(h - 1):
-        Ak, Bk, xk = A[k], B[k], x[k]
-        for a in range(2):
-            t_ka = tau_l[k][a]
-            u = friction_limit(t_ka, float(xk[a, 0]), z_l[k], zdd_l[k], m, g, mu)
+        Ak, (b0, b1), tau_k, z_k, zdd_k = A[k], B_l[k], tau_l[k], z_l[k], zdd_l[k]
+        for a in (0, 1):
+            xa = xs[a][-1]
+            t_ka = tau_k[a]
+            u = friction_limit(t_ka, xa.item(0), z_k, zdd_k, m, g, mu)
             if abs(u - t_ka) > 1e-9:
                 n_fric += 1
-            x[k + 1, a] = Ak @ xk[a] + Bk * u
+            y0, y1 = Ak.dot(xa).tolist()
+            xs[a].append(np.array((y0 + b0 * u, y1 + b1 * u)))
+    x = np.stack([np.array(xs[0]), np.array(xs[1])], axis=1)      # (h, 2 axes, [position, velocity])
     z = tl.z[:h]
     zd = np.concatenate([[inp.z_dot], inp.z_dot + np.cumsum(tl.z_dd[:h - 1] * pb.dt)])
     res.t = tl.t[:h]
