@@ -146,6 +146,7 @@ def main(argv=None):
         cpu = {k: [] for k, ev in evs.items()                                           # CPU time [s]
                if isinstance(ev, SerialEvaluator) or (isinstance(ev, RevisionEvaluator) and ev.processes is None)}
         per_mode = {m: [] for m in modes}
+        phases = {k: [] for k in dispatch}
         same = True
         ser_ctx = evs["serial (3 modes in turn)"].ctx
         for i in ins:
@@ -158,6 +159,7 @@ def main(argv=None):
                     cpu[k].append(ev.last_cpu_s if isinstance(ev, RevisionEvaluator) else time.process_time() - c0)
                 if k in dispatch:              # wall - the longest process's own planning time
                     dispatch[k].append(ev.last_cycle["wall_s"] - max(ev.last_cycle["busy_s"]))
+                    phases[k].append(dict(ev.last_cycle))
             for m in modes:                    # each mode alone (serial): the bound of a split into processes
                 t0 = time.perf_counter()
                 evaluate_mode(i, m, ser_ctx)
@@ -199,8 +201,27 @@ def main(argv=None):
           + "; ".join(f"{k} {np.median(v) * 1e3:.2f} ms ({np.median(v) / c_ser:.2f}x serial)" for k, v in cpu.items()))
     for k, v in dispatch.items():
         d = np.array(v) * 1e3
-        print(f"{k}: per-cycle dispatch cost (cycle wall time - the longest process's own planning time: pipes, "
-              f"pickling, waiting for a core) median {np.median(d):.2f} ms, p99 {np.percentile(d, 99):.2f} ms")
+        print(f"{k}: per-cycle dispatch cost (cycle wall time - the longest process's own planning time: the "
+              f"shared-memory codec, the pipes' wake-ups, waiting for a core) median {np.median(d):.2f} ms, "
+              f"p99 {np.percentile(d, 99):.2f} ms")
+        ser_t = np.array(times["serial (3 modes in turn)"])
+        tot = np.array([sum(c["busy_s"]) for c in phases[k]])
+        top = np.array([max(c["busy_s"]) for c in phases[k]])
+        print(f"{k}: the modes' own planning time, all processes together / serial's in the same cycle: median "
+              f"{np.median(tot / ser_t):.2f}x (above 1: the processes slowed each other down, e.g. sharing a core "
+              f"with the machine's other load); the longest process's / serial's: median {np.median(top / ser_t):.2f}x")
+        ph = [c for c in phases[k] if c.get("woken_s")]
+        if ph:                               # worker 1's part of it (perf_counter is one clock for all processes)
+            parts = {"input written": [c["send_s"] for c in ph],
+                     "worker 1 woken": [c["woken_s"][0] for c in ph],
+                     "its answer written (after its modes)": [c["answered_s"][0] - c["woken_s"][0] - c["busy_s"][1]
+                                                              for c in ph],
+                     "its answer received": [c["received_s"][0] - max(c["answered_s"][0], c["own_s"]) for c in ph],
+                     "the caller waiting for it": [max(0.0, c["received_s"][-1] - c["own_s"]) for c in ph],
+                     "results read": [c["read_s"] for c in ph]}
+            print(f"{k}, where it goes (median / p99 [ms]; 'received' counts from the later of its answer and the "
+                  f"caller's own share): " + "; ".join(f"{n} {np.median(v) * 1e3:.3f} / {np.percentile(v, 99) * 1e3:.3f}"
+                                                       for n, v in parts.items()))
     print("serial time per mode, median [ms]: " + ", ".join(f"{m} {np.median(pm[j]) * 1e3:.2f}" for j, m in enumerate(modes)))
     return 0 if same else 1
 
