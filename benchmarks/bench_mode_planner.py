@@ -124,7 +124,10 @@ def main(argv=None):
                     "planner runs in a process of its own, so compare revisions with each other (e.g. "
                     "--against cf2c2c8,HEAD): that process alone made the same code ~1.2-1.3x slower than the "
                     "in-process serial here")
+    ap.add_argument("--cost-memory", default="4", help="ProcessEvaluator's cost_memory_cycles (comma list: "
+                    "each process count with each)")
     a = ap.parse_args(argv)
+    memories = [int(c) for c in a.cost_memory.split(",") if c]
     modes = ["walk", "run", "hop"]
     ins = inputs(a.cycles)
     procs = [int(p) for p in a.processes.split(",") if p]
@@ -137,7 +140,9 @@ def main(argv=None):
             if procs:
                 evs[f"{procs[0]} processes at {rev}"] = RevisionEvaluator(rev, modes, procs[0])
         for p in procs:
-            evs[f"{p} processes"] = ProcessEvaluator(modes, processes=p)
+            for c in memories:
+                evs[f"{p} processes" + (f", cost memory {c}" if len(memories) > 1 else "")] = \
+                    ProcessEvaluator(modes, processes=p, cost_memory_cycles=c)
         for i in ins[:3]:                      # warm up all
             for ev in evs.values():
                 ev.evaluate(i)
@@ -196,6 +201,16 @@ def main(argv=None):
             dynamic.append(col.sum() / max(free))
         print(f"{p} processes, no overhead, by the last cycle's times: dealt out once per cycle "
               f"{np.median(static):.2f}x median, as the processes become free {np.median(dynamic):.2f}x")
+        for c in memories:                     # ProcessEvaluator's deal: longest first by the longest of the last c cycles
+            free_c = []
+            for k in range(1, pm.shape[1]):
+                est = pm[:, max(0, k - c):k].max(axis=1)
+                free = [0.0] * p
+                for j in sorted(range(len(modes)), key=lambda j: -est[j]):
+                    free[free.index(min(free))] += pm[j, k]
+                free_c.append(pm[:, k].sum() / max(free))
+            print(f"{p} processes, no overhead, dealt out as the processes become free, longest first by each mode's "
+                  f"longest time of the last {c} cycles (cost_memory_cycles={c}): {np.median(free_c):.2f}x median")
     c_ser = np.median(cpu["serial (3 modes in turn)"])
     print("serial CPU time per cycle (process_time, less sensitive to the load than wall time), median: "
           + "; ".join(f"{k} {np.median(v) * 1e3:.2f} ms ({np.median(v) / c_ser:.2f}x serial)" for k, v in cpu.items()))

@@ -28,6 +28,7 @@ them per call; a 20 ms cycle needs workers that stay up with their context loade
 """
 from __future__ import annotations
 
+import collections
 import math
 import multiprocessing as mp
 import struct
@@ -318,7 +319,7 @@ class _WorkerLost(RuntimeError):
 
 
 _STOP, _CYCLE, _OK, _ERROR = b"\x00", b"\x01", b"K", b"E"
-_TIMES = struct.Struct("<dd")          # a worker's answer: when it woke and when it answered [perf_counter s]
+_TIMES = struct.Struct("<dddd")        # a worker's answer: when it woke, had read the input, had written its results, answered [perf_counter s]
 
 
 def _worker(conn, config: Optional[dict], counter, shm_name: str, modes: List[str], input_bytes: int,
@@ -342,17 +343,20 @@ def _worker(conn, config: Optional[dict], counter, shm_name: str, modes: List[st
             order = [modes[i] for i in msg[1:]]
             try:
                 inp, flags = _Reader(buf, 0, names).planner_input()
+                t_read, t_write = time.perf_counter(), 0.0
                 taken = bytearray()
                 for m in _take(counter, order):
                     t0 = time.perf_counter()
                     r = evaluate_mode(inp, m, ctx, **flags)
-                    dt = time.perf_counter() - t0
+                    t1 = time.perf_counter()
+                    dt = t1 - t0
                     j = modes.index(m)
                     off = input_bytes + j * slot_bytes
                     _F64.pack_into(buf, off, dt)
                     _Writer(buf, off + 8, off + slot_bytes, f"mode {m}", names).result(r)
                     taken.append(j)
-                conn.send_bytes(_OK + _TIMES.pack(t_woken, time.perf_counter()) + bytes(taken))
+                    t_write += time.perf_counter() - t1
+                conn.send_bytes(_OK + _TIMES.pack(t_woken, t_read, t_write, time.perf_counter()) + bytes(taken))
             except Exception as e:  # noqa: BLE001 - the error goes back to the caller, named
                 conn.send_bytes(_ERROR + f"{type(e).__name__}: {e}".encode())
     finally:
@@ -378,8 +382,16 @@ def balance(costs: Dict[str, float], n_bins: int) -> List[List[str]]:
 class ProcessEvaluator:
     """``processes`` processes evaluate the modes at the same time: the calling process and
     ``processes - 1`` persistent workers, every one able to plan any mode. Each cycle the modes go
-    out longest first by the time each took in the last cycle, every process taking the next one
-    not yet taken as soon as it is free (:func:`_take`). Default: one process per mode.
+    out longest first by the longest time each took in the last ``cost_memory_cycles`` cycles, every
+    process taking the next one not yet taken as soon as it is free (:func:`_take`). Default: one
+    process per mode.
+
+    ``cost_memory_cycles`` (ASSUMPTION: 4 cycles = 80 ms): a mode's cost jumps when a push starts
+    its descent and falls back a few cycles later; ordering by the last cycle alone put the two
+    dear modes of a pushed cycle after a quiet one on the same process (run is dearer than walk
+    when nothing is pushed). In the bench (inputs alternate pushed and quiet), with 2 processes,
+    1 cycle gave a no-overhead bound of 1.49x and measured 0.96-1.00x serial (median); 4 cycles
+    gave 1.62x, the best split of whole modes, and measured 1.15-1.18x (issue 9 part P, pass 2).
 
     ``slot_bytes``: the shared memory per mode's result and for the input (ASSUMPTION: 64 KiB; a
     result of the default 21-sample horizon takes ~2.6 kB; a bigger one is a clear error naming
@@ -387,7 +399,7 @@ class ProcessEvaluator:
     runs serially; the results stay the same)."""
 
     def __init__(self, modes: Sequence[str], config: Optional[dict] = None, start_timeout_s: float = 60.0,
-                 processes: Optional[int] = None, slot_bytes: int = 65536):
+                 processes: Optional[int] = None, slot_bytes: int = 65536, cost_memory_cycles: int = 4):
         self.modes = list(modes)
         n = len(self.modes) if processes is None else int(processes)
         if not 1 <= n <= len(self.modes):
@@ -401,6 +413,9 @@ class ProcessEvaluator:
         self.ctx = PlannerContext.build(config)
         self._names = tuple(self.ctx.cfg["mode"])    # the modes a Step may carry (the same config in every process)
         self._cost = {m: float(len(self.modes) - i) * 1e-9 for i, m in enumerate(self.modes)}  # first cycle: in order
+        if int(cost_memory_cycles) < 1:
+            raise ValueError(f"cost_memory_cycles must be >= 1, got {cost_memory_cycles}")
+        self._recent = {m: collections.deque(maxlen=int(cost_memory_cycles)) for m in self.modes}
         self._slot = int(slot_bytes)
         self._conns, self._procs = [], []
         self._shm = shared_memory.SharedMemory(create=True, size=self._slot * (1 + len(self.modes)))
@@ -452,9 +467,12 @@ class ProcessEvaluator:
         out: Dict[str, ModeResult] = {}
         if not self._conns:                                            # serial (after a failure, or processes=1)
             busy = self._serial(inp, flags, out)
-            self.last_cycle = {"wall_s": time.perf_counter() - t_start, "busy_s": [busy]}
+            self.last_cycle = {"wall_s": time.perf_counter() - t_start, "busy_s": [busy], "modes": [list(self.modes)]}
             return {m: out[m] for m in self.modes}
-        order = sorted(self.modes, key=lambda m: -self._cost[m])      # longest first (stable: ties in order)
+        for m in self.modes:
+            self._recent[m].append(self._cost[m])
+        # longest first by each mode's longest time of the last cost_memory_cycles cycles (stable: ties in order)
+        order = sorted(self.modes, key=lambda m: -max(self._recent[m]))
         buf = self._shm.buf
         _Writer(buf, 0, self._slot, "the planner input", self._names).planner_input(inp, flags)
         with self._counter.get_lock():
@@ -467,9 +485,10 @@ class ProcessEvaluator:
                 c.send_bytes(wake)
             except OSError as e:
                 lost = f"worker {w + 1} cannot be reached ({type(e).__name__}: {e})"
-        busy = [0.0]
+        busy, taken = [0.0], [[]]
         try:
             for m in _take(self._counter, order, timeout_s=1.0):     # (ASSUMPTION: the lock is held ~µs)
+                taken[0].append(m)
                 t0 = time.perf_counter()
                 out[m] = evaluate_mode(inp, m, self.ctx, **flags)
                 self._cost[m] = time.perf_counter() - t0
@@ -477,7 +496,7 @@ class ProcessEvaluator:
         except _WorkerLost as e:
             lost = lost or str(e)
         t_own = time.perf_counter()
-        errors, woken, answered, received = [], [], [], []
+        errors, woken, answered, received, input_read, written = [], [], [], [], [], []
         for w, c in enumerate(self._conns):                            # every worker answers, maybe with nothing
             try:
                 reply = c.recv_bytes()
@@ -489,14 +508,18 @@ class ProcessEvaluator:
                 errors.append(reply[1:].decode(errors="replace"))
                 continue
             busy.append(0.0)
-            t_w, t_a = _TIMES.unpack_from(reply, 1)
+            taken.append([])
+            t_w, t_r, t_wr, t_a = _TIMES.unpack_from(reply, 1)
             woken.append(t_w - t_sent)
+            input_read.append(t_r - t_w)
+            written.append(t_wr)
             answered.append(t_a - t_sent)
             for j in reply[1 + _TIMES.size:]:
                 m, off = self.modes[j], self._slot * (1 + j)
                 self._cost[m] = _F64.unpack_from(buf, off)[0]
                 out[m] = _Reader(buf, off + 8, self._names).result()
                 busy[-1] += self._cost[m]
+                taken[-1].append(m)
         del buf
         if errors:
             raise RuntimeError("mode planner worker: " + "; ".join(errors))
@@ -508,8 +531,8 @@ class ProcessEvaluator:
         # splits it: the input written (send_s), each worker woken / answered and its answer
         # received (after t_sent), the caller's own share done (own_s, after t_sent)
         t_end = time.perf_counter()
-        self.last_cycle = {"wall_s": t_end - t_start, "busy_s": busy, "send_s": t_sent - t_start,
-                           "own_s": t_own - t_sent, "woken_s": woken, "answered_s": answered,
+        self.last_cycle = {"wall_s": t_end - t_start, "busy_s": busy, "modes": taken, "send_s": t_sent - t_start,
+                           "own_s": t_own - t_sent, "woken_s": woken, "input_read_s": input_read, "written_s": written, "answered_s": answered,
                            "received_s": [t - t_sent for t in received], "read_s": t_end - (received or [t_own])[-1]}
         return {m: out[m] for m in self.modes}
 
