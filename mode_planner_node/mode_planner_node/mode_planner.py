@@ -78,7 +78,9 @@ class ModePlanner:
         self.events = []
         self.history = []
         if self._evaluator is None:
-            self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]))
+            n = c["parallel_processes"]
+            self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]),
+                                             None if n is None else int(n))
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Walk command; the turn wz is not planned (this planner keeps the heading: R_z = I)."""

@@ -189,3 +189,10 @@ swing_reach_speed_mps: null    # 0.35 MEASURED worse: forward (b) fell at 2.0 N 
 # best survived impulses of 0.035 and 0.05; 0.03/0.03 fell without a push in variant (a))
 kinematic_dcm_deadband_m: [0.015, 0.035]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)
+# processes planning the modes (the node's process plus parallel_processes - 1 workers); null: one per
+# mode. MEASURED (benchmarks/bench_mode_planner.py, 2 CPUs shared at load 0.6-1.5, issue 9 part P pass 2):
+# 2 processes 1.15-1.18x serial (median) and p99 below serial's; 3 processes 1.05-1.08x median with a
+# p99 up to 2x serial's (a third process on 2 cores waits for one). Whole modes cap any split at
+# ~1.6x. So 2, one per core of this 2-core machine; set parallel: false where the second core is busy
+# (at 1.0x the workers buy nothing).
+parallel_processes: 2
