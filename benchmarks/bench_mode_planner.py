@@ -126,7 +126,10 @@ def main(argv=None):
                     "in-process serial here")
     ap.add_argument("--cost-memory", default="4", help="ProcessEvaluator's cost_memory_cycles (comma list: "
                     "each process count with each)")
+    ap.add_argument("--spin-us", default="1000", help="ProcessEvaluator's spin_s in µs: how long the caller polls "
+                    "for a worker's answer before blocking (comma list)")
     a = ap.parse_args(argv)
+    spins = [float(v) for v in a.spin_us.split(",") if v]
     memories = [int(c) for c in a.cost_memory.split(",") if c]
     modes = ["walk", "run", "hop"]
     ins = inputs(a.cycles)
@@ -141,8 +144,10 @@ def main(argv=None):
                 evs[f"{procs[0]} processes at {rev}"] = RevisionEvaluator(rev, modes, procs[0])
         for p in procs:
             for c in memories:
-                evs[f"{p} processes" + (f", cost memory {c}" if len(memories) > 1 else "")] = \
-                    ProcessEvaluator(modes, processes=p, cost_memory_cycles=c)
+                for sp in spins:
+                    evs[f"{p} processes" + (f", cost memory {c}" if len(memories) > 1 else "")
+                        + (f", spin {sp:g} us" if len(spins) > 1 else "")] = \
+                        ProcessEvaluator(modes, processes=p, cost_memory_cycles=c, spin_s=sp * 1e-6)
         for i in ins[:3]:                      # warm up all
             for ev in evs.values():
                 ev.evaluate(i)

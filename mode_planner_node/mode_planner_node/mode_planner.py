@@ -80,7 +80,9 @@ class ModePlanner:
         if self._evaluator is None:
             n = c["parallel_processes"]
             self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]),
-                                             None if n is None else int(n))
+                                             None if n is None else int(n),
+                                             cost_memory_cycles=int(c["parallel_cost_memory_cycles"]),
+                                             spin_s=float(c["parallel_spin_s"]))
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Walk command; the turn wz is not planned (this planner keeps the heading: R_z = I)."""

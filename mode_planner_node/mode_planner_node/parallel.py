@@ -386,6 +386,12 @@ class ProcessEvaluator:
     process taking the next one not yet taken as soon as it is free (:func:`_take`). Default: one
     process per mode.
 
+    ``spin_s`` (ASSUMPTION: 1 ms): how long the caller, its own share done, polls a worker's pipe
+    before blocking on it; waking a blocked caller cost ~0.1 ms of each cycle here, and the caller
+    waits for the worker ~0.2-0.6 ms (median) per cycle, so the spin costs that much CPU time of
+    a core that is otherwise idle, at most spin_s per cycle (5 % of a core at 20 ms). Measured in
+    the bench (spin 0 vs 3 ms, 2 processes): dispatch 0.66-0.70 -> 0.35 ms median.
+
     ``cost_memory_cycles`` (ASSUMPTION: 4 cycles = 80 ms): a mode's cost jumps when a push starts
     its descent and falls back a few cycles later; ordering by the last cycle alone put the two
     dear modes of a pushed cycle after a quiet one on the same process (run is dearer than walk
@@ -399,7 +405,8 @@ class ProcessEvaluator:
     runs serially; the results stay the same)."""
 
     def __init__(self, modes: Sequence[str], config: Optional[dict] = None, start_timeout_s: float = 60.0,
-                 processes: Optional[int] = None, slot_bytes: int = 65536, cost_memory_cycles: int = 4):
+                 processes: Optional[int] = None, slot_bytes: int = 65536, cost_memory_cycles: int = 4,
+                 spin_s: float = 0.001):
         self.modes = list(modes)
         n = len(self.modes) if processes is None else int(processes)
         if not 1 <= n <= len(self.modes):
@@ -417,6 +424,7 @@ class ProcessEvaluator:
             raise ValueError(f"cost_memory_cycles must be >= 1, got {cost_memory_cycles}")
         self._recent = {m: collections.deque(maxlen=int(cost_memory_cycles)) for m in self.modes}
         self._slot = int(slot_bytes)
+        self._spin_s = float(spin_s)
         self._conns, self._procs = [], []
         self._shm = shared_memory.SharedMemory(create=True, size=self._slot * (1 + len(self.modes)))
         self.shm_name = self._shm.name
@@ -498,6 +506,14 @@ class ProcessEvaluator:
         t_own = time.perf_counter()
         errors, woken, answered, received, input_read, written = [], [], [], [], [], []
         for w, c in enumerate(self._conns):                            # every worker answers, maybe with nothing
+            if self._spin_s > 0:                     # a bounded spin before blocking (see the class docstring)
+                t_spin = time.perf_counter() + self._spin_s
+                while time.perf_counter() < t_spin:
+                    try:
+                        if c.poll(0):
+                            break
+                    except (EOFError, OSError):
+                        break
             try:
                 reply = c.recv_bytes()
             except (EOFError, OSError) as e:
@@ -570,6 +586,9 @@ class ProcessEvaluator:
 
 
 def make_evaluator(modes: Sequence[str], config: Optional[dict] = None, parallel: bool = True,
-                   processes: Optional[int] = None):
-    """ProcessEvaluator with ``processes`` (None: one per mode) if ``parallel``, else SerialEvaluator."""
-    return ProcessEvaluator(modes, config, processes=processes) if parallel else SerialEvaluator(modes, config)
+                   processes: Optional[int] = None, **options):
+    """ProcessEvaluator with ``processes`` (None: one per mode) and ``options`` (cost_memory_cycles,
+    spin_s, slot_bytes) if ``parallel``, else SerialEvaluator."""
+    if parallel:
+        return ProcessEvaluator(modes, config, processes=processes, **options)
+    return SerialEvaluator(modes, config)

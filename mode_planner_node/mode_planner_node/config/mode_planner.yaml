@@ -196,3 +196,10 @@ parallel: true               # evaluate the modes in persistent worker processes
 # ~1.6x. So 2, one per core of this 2-core machine; set parallel: false where the second core is busy
 # (at 1.0x the workers buy nothing).
 parallel_processes: 2
+# the deal: longest first by each mode's longest time of the last N cycles (ASSUMPTION: 4 = 80 ms, so a
+# push that starts the descents keeps the dear modes apart for a few cycles; MEASURED in the bench, whose
+# inputs alternate pushed and quiet: 1 cycle 0.97x serial, 4 cycles 1.17x, 2 processes)
+parallel_cost_memory_cycles: 4
+# how long the node polls a worker's answer before blocking [s] (ASSUMPTION: 1 ms; it burns at most that
+# much CPU per 20 ms cycle, the median wait is 0.2-0.6 ms; MEASURED: dispatch 0.66-0.70 -> 0.35 ms median)
+parallel_spin_s: 0.001
