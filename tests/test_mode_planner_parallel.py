@@ -138,3 +138,31 @@ def test_close_ends_the_workers_and_unlinks_the_shared_memory():
 def shared_memory_gone(name):
     with pytest.raises(FileNotFoundError):
         shared_memory.SharedMemory(name=name)
+
+
+def _hold(lock, held, seconds):
+    with lock:
+        held.set()
+        threading.Event().wait(seconds)
+
+
+def test_taking_a_mode_waits_for_the_counter_lock_and_the_caller_gives_up_on_a_stuck_one():
+    """A worker waits while another process holds the counter (multiprocessing's acquire would
+    treat a timeout of -1 as 0 and fail at once); the caller's bounded wait raises _WorkerLost."""
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")
+    counter, held = ctx.Value("i", 0), ctx.Event()
+    for timeout_s, seconds in ((None, 0.3), (0.05, 2.0)):
+        p = ctx.Process(target=_hold, args=(counter.get_lock(), held, seconds))
+        p.start()
+        try:
+            assert held.wait(30)
+            if timeout_s is None:
+                assert list(parallel._take(counter, ["walk", "run"])) == ["walk", "run"]
+            else:
+                with pytest.raises(parallel._WorkerLost, match="stayed locked"):
+                    list(parallel._take(counter, ["walk"], timeout_s=timeout_s))
+        finally:
+            p.join(10)
+            held.clear()
+            counter.value = 0

@@ -302,7 +302,7 @@ def _take(counter, order, timeout_s: Optional[float] = None):
     (the caller's): how long to wait for its lock before calling its holder lost."""
     lock = counter.get_lock()
     while True:
-        if not lock.acquire(True, -1 if timeout_s is None else timeout_s):
+        if not lock.acquire(True, timeout_s):        # (multiprocessing: None = no limit; -1 would be 0)
             raise _WorkerLost("the modes' counter stayed locked (a worker stopped while holding it)")
         try:
             i = counter.value
