@@ -126,7 +126,7 @@ def main(argv=None):
                     "in-process serial here")
     ap.add_argument("--cost-memory", default="4", help="ProcessEvaluator's cost_memory_cycles (comma list: "
                     "each process count with each)")
-    ap.add_argument("--spin-us", default="1000", help="ProcessEvaluator's spin_s in µs: how long the caller polls "
+    ap.add_argument("--spin-us", default="0", help="ProcessEvaluator's spin_s in µs: how long the caller polls "
                     "for a worker's answer before blocking (comma list)")
     a = ap.parse_args(argv)
     spins = [float(v) for v in a.spin_us.split(",") if v]

@@ -386,18 +386,19 @@ class ProcessEvaluator:
     process taking the next one not yet taken as soon as it is free (:func:`_take`). Default: one
     process per mode.
 
-    ``spin_s`` (ASSUMPTION: 1 ms): how long the caller, its own share done, polls a worker's pipe
-    before blocking on it; waking a blocked caller cost ~0.1 ms of each cycle here, and the caller
-    waits for the worker ~0.2-0.6 ms (median) per cycle, so the spin costs that much CPU time of
-    a core that is otherwise idle, at most spin_s per cycle (5 % of a core at 20 ms). Measured in
-    the bench (spin 0 vs 3 ms, 2 processes): dispatch 0.66-0.70 -> 0.35 ms median.
+    ``spin_s``: how long the caller, its own share done, polls a worker's pipe before blocking on it
+    (default 0: block at once). MEASURED in the bench (2 CPUs shared, 2 processes, cost memory 4):
+    1 ms took the dispatch from 0.42-0.50 to 0.38-0.39 ms (median; waking a blocked caller costs
+    ~0.1 ms) but the cycle's median from 2.51-2.80 to 2.62-2.89 ms, as the spinning caller takes
+    the core the worker or the machine's other load would use; so it is off.
 
     ``cost_memory_cycles`` (ASSUMPTION: 4 cycles = 80 ms): a mode's cost jumps when a push starts
     its descent and falls back a few cycles later; ordering by the last cycle alone put the two
     dear modes of a pushed cycle after a quiet one on the same process (run is dearer than walk
     when nothing is pushed). In the bench (inputs alternate pushed and quiet), with 2 processes,
-    1 cycle gave a no-overhead bound of 1.49x and measured 0.96-1.00x serial (median); 4 cycles
-    gave 1.62x, the best split of whole modes, and measured 1.15-1.18x (issue 9 part P, pass 2).
+    1 cycle gave a no-overhead bound of 1.48-1.51x and measured 0.94-1.00x serial (median); 4
+    cycles gave 1.60-1.62x, the best split of whole modes, and measured 1.09-1.21x (issue 9 part P,
+    pass 2).
 
     ``slot_bytes``: the shared memory per mode's result and for the input (ASSUMPTION: 64 KiB; a
     result of the default 21-sample horizon takes ~2.6 kB; a bigger one is a clear error naming
@@ -406,7 +407,7 @@ class ProcessEvaluator:
 
     def __init__(self, modes: Sequence[str], config: Optional[dict] = None, start_timeout_s: float = 60.0,
                  processes: Optional[int] = None, slot_bytes: int = 65536, cost_memory_cycles: int = 4,
-                 spin_s: float = 0.001):
+                 spin_s: float = 0.0):
         self.modes = list(modes)
         n = len(self.modes) if processes is None else int(processes)
         if not 1 <= n <= len(self.modes):

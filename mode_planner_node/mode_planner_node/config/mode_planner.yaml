@@ -190,16 +190,17 @@ swing_reach_speed_mps: null    # 0.35 MEASURED worse: forward (b) fell at 2.0 N 
 kinematic_dcm_deadband_m: [0.015, 0.035]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)
 # processes planning the modes (the node's process plus parallel_processes - 1 workers); null: one per
-# mode. MEASURED (benchmarks/bench_mode_planner.py, 2 CPUs shared at load 0.6-1.5, issue 9 part P pass 2):
-# 2 processes 1.15-1.18x serial (median) and p99 below serial's; 3 processes 1.05-1.08x median with a
-# p99 up to 2x serial's (a third process on 2 cores waits for one). Whole modes cap any split at
-# ~1.6x. So 2, one per core of this 2-core machine; set parallel: false where the second core is busy
-# (at 1.0x the workers buy nothing).
+# mode. MEASURED (benchmarks/bench_mode_planner.py --processes 2,3 --cost-memory 1,4 --spin-us 0,1000, 2 CPUs
+# shared with other work at load 0.6-1.3, issue 9 part P pass 2): 2 processes 1.09-1.21x serial (median),
+# p99 3.9-4.6 ms against serial's 5.1-6.0 ms; 3 processes 0.99-1.15x, p99 6.9-10.0 ms (a third process on
+# 2 cores waits for one). Whole modes cap any split at ~1.6x with no overhead at all. So 2, one per core of
+# this 2-core machine; set parallel: false where the second core is taken (there the workers buy nothing).
 parallel_processes: 2
 # the deal: longest first by each mode's longest time of the last N cycles (ASSUMPTION: 4 = 80 ms, so a
 # push that starts the descents keeps the dear modes apart for a few cycles; MEASURED in the bench, whose
-# inputs alternate pushed and quiet: 1 cycle 0.97x serial, 4 cycles 1.17x, 2 processes)
+# inputs alternate pushed and quiet, 2 processes: 1 cycle 0.94-0.98x serial, 4 cycles 1.09-1.21x (median))
 parallel_cost_memory_cycles: 4
-# how long the node polls a worker's answer before blocking [s] (ASSUMPTION: 1 ms; it burns at most that
-# much CPU per 20 ms cycle, the median wait is 0.2-0.6 ms; MEASURED: dispatch 0.66-0.70 -> 0.35 ms median)
-parallel_spin_s: 0.001
+# how long the node polls a worker's answer before blocking on it [s]; MEASURED (bench, 2 processes): 1 ms
+# cut the dispatch from 0.42-0.50 to 0.38-0.39 ms median but made the cycle slower (2.51-2.80 -> 2.62-2.89 ms
+# median), the spinning process taking a core the worker needs; so 0 (block at once)
+parallel_spin_s: 0.0
