@@ -388,9 +388,10 @@ class ProcessEvaluator:
 
     ``spin_s``: how long the caller, its own share done, polls a worker's pipe before blocking on it
     (default 0: block at once). MEASURED in the bench (2 CPUs shared, 2 processes, cost memory 4):
-    1 ms took the dispatch from 0.42-0.50 to 0.38-0.39 ms (median; waking a blocked caller costs
-    ~0.1 ms) but the cycle's median from 2.51-2.80 to 2.62-2.89 ms, as the spinning caller takes
-    the core the worker or the machine's other load would use; so it is off.
+    waking a blocked caller costs ~0.1 ms; 3 ms of spin took the dispatch from 0.66-0.70 to 0.35 ms
+    median and the cycle from 3.01-3.17 to 2.97-2.98 ms, 1 ms made the cycle 0.09-0.12 ms slower
+    in three other runs (the spinning caller takes a core the worker or the machine's other load
+    would use): no clear gain for CPU burnt, so it is off.
 
     ``cost_memory_cycles`` (ASSUMPTION: 4 cycles = 80 ms): a mode's cost jumps when a push starts
     its descent and falls back a few cycles later; ordering by the last cycle alone put the two

@@ -200,7 +200,7 @@ parallel_processes: 2
 # push that starts the descents keeps the dear modes apart for a few cycles; MEASURED in the bench, whose
 # inputs alternate pushed and quiet, 2 processes: 1 cycle 0.94-0.98x serial, 4 cycles 1.09-1.21x (median))
 parallel_cost_memory_cycles: 4
-# how long the node polls a worker's answer before blocking on it [s]; MEASURED (bench, 2 processes): 1 ms
-# cut the dispatch from 0.42-0.50 to 0.38-0.39 ms median but made the cycle slower (2.51-2.80 -> 2.62-2.89 ms
-# median), the spinning process taking a core the worker needs; so 0 (block at once)
+# how long the node polls a worker's answer before blocking on it [s]; MEASURED (bench, 2 processes): 3 ms
+# cut the dispatch from 0.66-0.70 to 0.35 ms median, but the cycle's median moved by -0.19..+0.12 ms over 5
+# runs (1 and 3 ms): no clear gain for the CPU it burns, so 0 (block at once)
 parallel_spin_s: 0.0
