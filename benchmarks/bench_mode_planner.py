@@ -4,7 +4,7 @@
 
 Feeds the evaluators the same PlannerInputs (a pushed state, so the footstep/timing descent
 runs, and an undisturbed one), one evaluator after the other within each cycle (so they share
-the machine's load): serial with `cycle_cache: false` (every candidate of eq. 19 evaluated on its
+the machine's load; each cycle starts with the next evaluator, so none gains from its place): serial with `cycle_cache: false` (every candidate of eq. 19 evaluated on its
 own, nothing shared: the reference the fast path must equal), serial (the default cycle: cache,
 stacked footstep candidates, planner_jit's kernels), and the process evaluators
 (parallel.ProcessEvaluator with 2 or 3 processes); checks they all return identical results bit for
@@ -159,9 +159,13 @@ def main(argv=None):
         phases = {k: [] for k in dispatch}
         same = True
         ser_ctx = evs["serial (3 modes in turn)"].ctx
-        for i in ins:
+        items = list(evs.items())
+        for c, i in enumerate(ins):
             res = {}
-            for k, ev in evs.items():
+            # each cycle starts one evaluator further on: which one runs first after the per-mode loop
+            # changed its time by ~0.15-0.2 ms (a process evaluator right after a serial one found its
+            # worker's core idle), so every evaluator takes every place equally often
+            for k, ev in items[c % len(items):] + items[:c % len(items)]:
                 t0, c0 = time.perf_counter(), time.process_time()
                 res[k] = ev.evaluate(i)
                 times[k].append(ev.last_s if isinstance(ev, RevisionEvaluator) else time.perf_counter() - t0)
