@@ -387,18 +387,17 @@ class ProcessEvaluator:
     process per mode.
 
     ``spin_s``: how long the caller, its own share done, polls a worker's pipe before blocking on it
-    (default 0: block at once). MEASURED in the bench (2 CPUs shared, 2 processes, cost memory 4):
-    waking a blocked caller costs ~0.1 ms; 3 ms of spin took the dispatch from 0.66-0.70 to 0.35 ms
-    median and the cycle from 3.01-3.17 to 2.97-2.98 ms, 1 ms made the cycle 0.09-0.12 ms slower
-    in three other runs (the spinning caller takes a core the worker or the machine's other load
-    would use): no clear gain for CPU burnt, so it is off.
+    (default 0: block at once). MEASURED in the bench (2 CPUs shared, 2 processes, cost memory 4,
+    the evaluators' order rotated): 1 ms made the cycle's median 0.03-0.05x of serial worse, p99
+    not clearly better (the spinning caller takes a core the worker or the machine's other load
+    would use): no gain for the CPU it burns, so it is off.
 
     ``cost_memory_cycles`` (ASSUMPTION: 4 cycles = 80 ms): a mode's cost jumps when a push starts
     its descent and falls back a few cycles later; ordering by the last cycle alone put the two
     dear modes of a pushed cycle after a quiet one on the same process (run is dearer than walk
     when nothing is pushed). In the bench (inputs alternate pushed and quiet), with 2 processes,
-    1 cycle gave a no-overhead bound of 1.48-1.51x and measured 0.94-1.00x serial (median); 4
-    cycles gave 1.60-1.62x, the best split of whole modes, and measured 1.09-1.21x (issue 9 part P,
+    1 cycle gave a no-overhead bound of 1.50-1.51x and measured 0.98-1.04x serial (median); 4
+    cycles gave 1.60x, the best split of whole modes, and measured 1.20-1.24x (issue 9 part P,
     pass 2).
 
     ``slot_bytes``: the shared memory per mode's result and for the input (ASSUMPTION: 64 KiB; a

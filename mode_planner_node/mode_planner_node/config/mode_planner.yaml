@@ -190,17 +190,17 @@ swing_reach_speed_mps: null    # 0.35 MEASURED worse: forward (b) fell at 2.0 N 
 kinematic_dcm_deadband_m: [0.015, 0.035]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)
 # processes planning the modes (the node's process plus parallel_processes - 1 workers); null: one per
-# mode. MEASURED (benchmarks/bench_mode_planner.py --processes 2,3 --cost-memory 1,4 --spin-us 0,1000, 2 CPUs
-# shared with other work at load 0.6-1.3, issue 9 part P pass 2): 2 processes 1.09-1.21x serial (median),
-# p99 3.9-4.6 ms against serial's 5.1-6.0 ms; 3 processes 0.99-1.15x, p99 6.9-10.0 ms (a third process on
+# mode. MEASURED (benchmarks/bench_mode_planner.py --cycles 120 --processes 2,3 --cost-memory 1,4, 2 CPUs
+# shared with other work at load 0.7-1.1, issue 9 part P pass 2): 2 processes 1.20-1.24x serial (median),
+# p99 4.6-5.0 ms against serial's 5.7-5.8 ms; 3 processes 1.10-1.12x, p99 5.1-5.2 ms (a third process on
 # 2 cores waits for one). Whole modes cap any split at ~1.6x with no overhead at all. So 2, one per core of
 # this 2-core machine; set parallel: false where the second core is taken (there the workers buy nothing).
 parallel_processes: 2
 # the deal: longest first by each mode's longest time of the last N cycles (ASSUMPTION: 4 = 80 ms, so a
 # push that starts the descents keeps the dear modes apart for a few cycles; MEASURED in the bench, whose
-# inputs alternate pushed and quiet, 2 processes: 1 cycle 0.94-0.98x serial, 4 cycles 1.09-1.21x (median))
+# inputs alternate pushed and quiet, 2 processes: 1 cycle 0.98-1.04x serial, 4 cycles 1.20-1.24x (median))
 parallel_cost_memory_cycles: 4
-# how long the node polls a worker's answer before blocking on it [s]; MEASURED (bench, 2 processes): 3 ms
-# cut the dispatch from 0.66-0.70 to 0.35 ms median, but the cycle's median moved by -0.19..+0.12 ms over 5
-# runs (1 and 3 ms): no clear gain for the CPU it burns, so 0 (block at once)
+# how long the node polls a worker's answer before blocking on it [s]; MEASURED (bench, 2 processes): 1 ms
+# cut the dispatch by ~0.05-0.1 ms but the cycle's median got 0.03-0.05x of serial worse (the spinning
+# process takes a core the worker or the other load needs), p99 no clearly better: so 0 (block at once)
 parallel_spin_s: 0.0
