@@ -78,9 +78,9 @@ class ModePlanner:
         self.events = []
         self.history = []
         if self._evaluator is None:
-            n = c["parallel_processes"]
+            n = c["parallel_processes"]          # (no more processes than modes: one when only walk is planned)
             self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]),
-                                             None if n is None else int(n),
+                                             None if n is None else min(int(n), len(self.modes)),
                                              cost_memory_cycles=int(c["parallel_cost_memory_cycles"]),
                                              spin_s=float(c["parallel_spin_s"]))
 
