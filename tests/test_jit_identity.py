@@ -4,7 +4,7 @@
 ``stabilizer.py``/``kinematics.py``/``sim.py`` in the same order, so the claim is bit identity
 (``np.array_equal``), not a tolerance. Checked here: CPython's hypot port, leg FK/IK on random
 poses (and out of reach), the stabilizer step by step with both paths fed the same frames over
-walks with each branch of its settings (IMU / kinematic error, local / handoff model, hip-roll
+walks with each branch of its settings (IMU / kinematic error, local / handoff / local_handoff model, hip-roll
 compliance, support hip roll, swing relative to the desired sole, IK every 2nd step, flight, safe stand),
 whole batch runs (sim kernels included) of three gaits, set_targets and the FSR split. The pure-Python side is selected
 per object (``jit`` attribute, the class default is ``NAO_JIT``), so one process runs both.
@@ -146,6 +146,8 @@ VARIANTS = [
     ("walk2014", {"swing_tilt_compensation": False, "torque_ratio_double": 0.5}, 3),   # + flight
     ("zmp_preview", {}, -1),                                          # safe stand from 0.7 s
     ("walk2014", {"swing_tilt_blend_height_m": 0.02, "swing_relative_to": "desired"}, 0),
+    # the local model alone (walk2014's default is local_handoff since issue 8 part H2; dmp's is local)
+    ("walk2014", {"virtual_model": "local"}, 0),
 ]
 
 

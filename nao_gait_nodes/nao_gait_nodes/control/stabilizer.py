@@ -175,9 +175,11 @@ class Stabilizer:
         self._gv = float(c["virtual_torque_gain"])
         self._w_ret = 2 * math.pi * float(c["virtual_return_hz"])
         self._dc_lim = float(c["virtual_offset_limit_m"])
-        if c["virtual_model"] not in ("local", "handoff"):
-            raise ValueError(f"virtual_model must be 'local' or 'handoff', got {c['virtual_model']!r}")
+        if c["virtual_model"] not in ("local", "handoff", "local_handoff"):
+            raise ValueError(f"virtual_model must be 'local', 'handoff' or 'local_handoff', got {c['virtual_model']!r}")
         self._handoff = c["virtual_model"] == "handoff"
+        #: local_handoff: δc kept here with its pull-back, and what the pull-back returns is handed on
+        self._return_handoff = c["virtual_model"] == "local_handoff"
         self._ankle_lim = float(c["ankle_offset_limit_rad"])
         self._share_single = float(c["torque_ratio_single"])
         self._share_double = 0.5 * float(c["torque_ratio_double"])
@@ -530,6 +532,11 @@ class Stabilizer:
             virt_acc_local = (0.0, 0.0)
         else:
             virt_acc_local = virt_acc
+        if self._return_handoff:
+            # local_handoff: the spring's part of δc̈, 2w δċ + w² δc, is what leaves the local model for
+            # the plan each step; that (not τ_virt/(m z0)) is handed on, so the displacement is in δc
+            # or with the planner, never in both (with the δc bound the clipped rest is in neither)
+            virt_acc = (w2 * dcv[0] + ww * dc[0], w2 * dcv[1] + ww * dc[1])
         dcv = (dcv[0] + (virt_acc_local[0] - w2 * dcv[0] - ww * dc[0]) * dt,
                dcv[1] + (virt_acc_local[1] - w2 * dcv[1] - ww * dc[1]) * dt)
         dc = (min(max(dc[0] + dcv[0] * dt, -lim), lim), min(max(dc[1] + dcv[1] * dt, -lim), lim))
@@ -594,7 +601,7 @@ class Stabilizer:
         sc[J._S_HIPROLL], sc[J._S_HRC], sc[J._S_FLIGHT] = self._hip_roll, self._hrc is not None, self._flight_load
         sc[J._S_KX:J._S_KX + 2], sc[J._S_KV:J._S_KV + 2] = self._kx_t, self._kv_t
         sc[J._S_M], sc[J._S_G], sc[J._S_DT], sc[J._S_ALPHA] = self.m, self.g, self.dt, self._alpha
-        sc[J._S_KANKLE] = self.K_ankle
+        sc[J._S_KANKLE], sc[J._S_RETHO] = self.K_ankle, self._return_handoff
         sc[J._S_POLY:J._S_POLY + 4], sc[J._S_POLY + 4:J._S_POLY + 8] = self.poly[1], self.poly[-1]
         return sc
 

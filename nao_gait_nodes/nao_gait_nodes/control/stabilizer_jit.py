@@ -39,7 +39,8 @@ K_SIZE = 29
  _S_SHARE1, _S_SHARE2, _S_HIPROLL, _S_HRC, _S_FLIGHT, _S_KX, _S_KV, _S_M, _S_G, _S_DT, _S_ALPHA,
  _S_KANKLE, _S_POLY) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 17, 19, 20, 21, 22,
                         23, 24)                 # _S_KX, _S_KV: 2 each; _S_POLY: 4 per side
-S_SIZE = 32
+_S_RETHO = 32                                   # virtual_model local_handoff (Stabilizer._return_handoff)
+S_SIZE = 33
 # ---- reference array (Stabilizer._jit_reference)
 (_R_T, _R_COM, _R_COMV, _R_ZMP, _R_LSOLE, _R_RSOLE, _R_SUPPORT, _R_PITCH, _R_ANKOFF, _R_FLIGHT,
  _R_YAW, _R_RTORSO, _R_DOUBLE, _R_FEET, _R_CS, _R_LO, _R_HI, _R_HRC) = (0, 1, 4, 7, 9, 13, 17, 18, 19,
@@ -495,6 +496,8 @@ def step(sc, kp, ji, ra, x, ik26, t_s, gyro, quat, qpos, fsr, st, out):
         vl0, vl1 = 0.0, 0.0
     else:
         vl0, vl1 = va0, va1
+    if sc[_S_RETHO] != 0.0:          # local_handoff: the pull-back's part of δc̈ is handed on
+        va0, va1 = w2 * dcv0 + ww * dc0, w2 * dcv1 + ww * dc1
     dcv0, dcv1 = dcv0 + (vl0 - w2 * dcv0 - ww * dc0) * dt, dcv1 + (vl1 - w2 * dcv1 - ww * dc1) * dt
     dc0 = _pmin(_pmax(dc0 + dcv0 * dt, -lim), lim)
     dc1 = _pmin(_pmax(dc1 + dcv1 * dt, -lim), lim)
