@@ -2,7 +2,8 @@
 
 Variants: ``local`` (stabilizer.virtual_model local: δc integrated in the stabilizer, 1.5 Hz
 pull-back) and ``handoff_G`` (virtual_model handoff, virtual_torque_gain G: τ_virt/(m z0) handed to
-the state manager's prediction; zmp_preview folds it into its model with use_virtual_torque).
+the state manager's prediction; zmp_preview folds it into its model, walk2014 into its next foothold,
+both with use_virtual_torque).
 Tests per variant (the scenario runner's specs and figures, batch mode, commanded at t = 0):
 ``fast``   20 s at the thesis's forward speed (scenarios forward_thesis),
 ``push``   the 0.8 N s lateral push at 10 s while walking forward (scenarios push; rejection time
@@ -10,7 +11,9 @@ Tests per variant (the scenario runner's specs and figures, batch mode, commande
 ``slow``   20 s at 0.15 m/s forward.
 Usage: python3 benchmarks/bench_handoff.py [--gaits zmp_preview ...] [--variants local handoff_1.0 ...]
 [--tests fast push slow fwd10 fwd20 side sway] [--jobs 2] [--stabilizer JSON]; variant handoff_0.25_dcm0 sets
-zmp_preview.virtual_dcm_limit_m to 0 (unbounded)."""
+zmp_preview.virtual_dcm_limit_m to 0 (unbounded); the suffix _nofold (handoff_1.0_nofold) hands on without
+the gait's fold (use_virtual_torque false: zmp_preview's model and walk2014's footholds ignore virt_acc);
+``local_handoff`` keeps the local δc and its pull-back and hands on what the pull-back returns (the gait folds it)."""
 from __future__ import annotations
 
 import argparse
@@ -35,13 +38,18 @@ DEFAULT_TESTS = ("fast", "push", "slow")
 def variant_config(gait: str, variant: str) -> tuple:
     """(gait_config overrides, stabilizer overrides) of a variant; explicit in both directions so
     the figures do not depend on the defaults of the day."""
+    folds = gait in ("zmp_preview", "walk2014")       # the gaits with a use_virtual_torque fold
     if variant == "local":
-        return ({"use_virtual_torque": False} if gait == "zmp_preview" else {}), {"virtual_model": "local"}
+        return ({"use_virtual_torque": False} if folds else {}), {"virtual_model": "local"}
+    if variant == "local_handoff":                   # the pull-back kept, what it returns handed on
+        return ({"use_virtual_torque": True} if folds else {}), {"virtual_model": "local_handoff"}
+    nofold = variant.endswith("_nofold")             # handoff_G_nofold: the hand-off with nobody folding it
+    variant = variant[:-len("_nofold")] if nofold else variant
     parts = variant.split("_")
     if parts[0] != "handoff" or len(parts) not in (2, 3) or (len(parts) == 3 and not parts[2].startswith("dcm")):
         raise ValueError(f"variant must be local or handoff_<gain>[_dcm<limit m>], got {variant!r}")
     g = float(parts[1])
-    gc = {"use_virtual_torque": True} if gait == "zmp_preview" else {}
+    gc = {"use_virtual_torque": not nofold} if folds else {}
     if len(parts) == 3 and gait == "zmp_preview":     # zmp_preview.virtual_dcm_limit_m (0 = unbounded)
         gc["virtual_dcm_limit_m"] = float(parts[2][3:])
     return gc, {"virtual_model": "handoff", "virtual_torque_gain": g}

@@ -72,14 +72,18 @@ def test_per_gait_virtual_model_defaults():
     """issue 8 item 2's measured choice: 3D-LIPM takes the hand-off (its closed loop from the
     observed CoM); ZMP preview takes it too, folded into its model, together with the swing blend
     that removes the touch-down vault (p8x; without the blend the hand-off had no margin);
-    Walk2014 (its push rejection suffers) keeps the local pull-back, with the swing blend (part J). The gait's fold and the
-    stabilizer's model go together (else virt_acc is counted twice or not at all)."""
+    Walk2014 folds the hand-off into its next foothold with the local pull-back kept on top (local_handoff,
+    part H2), with the swing blend (part J); dmp (no online footsteps) and the mode planner keep local. The
+    gait's fold and the stabilizer's model go together (else virt_acc is counted twice or not at all)."""
     from nao_gait_nodes.gaits.footsteps import load_config
     from nao_gait_nodes.control.stabilizer import Stabilizer
     assert load_config("zmp_preview")["use_virtual_torque"] is True
-    want = {"lipm3d": True, "zmp_preview": True, "walk2014": False, "": False}
-    for gait, handoff in want.items():
-        assert Stabilizer({"gait": gait})._handoff is handoff, gait
+    assert load_config("walk2014")["use_virtual_torque"] is True
+    want = {"lipm3d": (True, False), "zmp_preview": (True, False), "walk2014": (False, True),
+            "dmp": (False, False), "mode_planner": (False, False), "": (False, False)}
+    for gait, (handoff, local_handoff) in want.items():
+        s = Stabilizer({"gait": gait})
+        assert (s._handoff, s._return_handoff) == (handoff, local_handoff), gait
     for gait in ("zmp_preview", "walk2014"):       # Walk2014 takes the blend too (issue 8 part J)
         assert Stabilizer({"gait": gait})._blend_h == 0.02, gait
     for gait in ("lipm3d", ""):
@@ -127,3 +131,75 @@ def test_zmp_preview_hand_off_displacement_returns_without_the_integral_overshoo
     assert xi0 > 0
     assert lo < min(xis) / xi0 < hi
     assert abs(xis[-1]) < 0.05 * xi0
+
+
+@pytest.mark.parametrize("a_v", [(0.02, -0.01), (0.02, 0.01), (0.2, 0.1), (0.2, -0.1)])
+def test_walk2014_moves_the_next_foothold_by_the_handed_on_dcm(a_v):
+    """Walk2014's fold (use_virtual_torque, Honda §III-B): a constant virtual acceleration a_v handed on
+    over the step displaces the model by δc = a t²/2, δċ = a t; at the support switch the next foothold
+    (the new swing sole's landing) moves by ξ_v = δc + δċ/ω, clipped sagittally to ±0.03 m and laterally
+    to [0, 0.005 m] outward (virtual_foothold_limit_m, virtual_foothold_inward_limit_m), while the
+    body's plan stays where it was; the fold then restarts."""
+    from nao_gait_nodes.gaits.lipm3d import load_config
+    from nao_gait_nodes.gaits.walk2014 import Walk2014Gait
+    cfg = load_config("walk2014")
+    (lim_x, lim_out), lim_in = cfg["virtual_foothold_limit_m"], cfg["virtual_foothold_inward_limit_m"]
+    assert lim_in == 0.0 and 0 < lim_out < 0.01 and lim_x == 0.03      # the bounds this test is sized for
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    out = {}
+    for fold in (False, True):
+        g = Walk2014Gait({"use_virtual_torque": fold, "virtual_foothold_step": "next"})
+        g.reset(_state(0.0), l0, r0)
+        g.set_command(0.2, 0.0, 0.0)
+        g.plan(0.0, _state(0.0, a_v))          # starts the first step: nothing to displace yet
+        t, n = 0.0, 0
+        while not g.switch_times:              # no FSR load: the step ends by the 3 T timeout
+            n += 1
+            t = round(n * 0.02, 9)
+            g.plan(t, _state(t, a_v))
+        ph = g.phase
+        out[fold] = (ph.swing(ph.t0 + ph.T)[:2], ph.base(ph.t0 + ph.T), n, g.virtual_displacement.copy(), -ph.side)
+    (sw0, base0, n0, _, _), (sw1, base1, n1, disp, swing_side) = out[False], out[True]
+    assert n0 == n1 and n1 > 10
+    t_f = n1 * 0.02                            # the hand-offs folded: each of the n plans after the start
+    omega = math.sqrt(9.81 / 0.26)
+    a = np.array(a_v)
+    xi = a * t_f ** 2 / 2 + a * t_f / omega
+    want = np.array([np.clip(xi[0], -lim_x, lim_x), swing_side * np.clip(swing_side * xi[1], -lim_in, lim_out)])
+    assert abs(xi[0]) > lim_x or abs(xi[0]) < 0.01          # both the clipped and the free case are met
+    np.testing.assert_allclose(sw1 - sw0, want, rtol=1e-9, atol=1e-12)
+    if swing_side * xi[1] > 0:
+        assert abs(want[1]) > 0.003                         # outward: the foothold really moves
+    np.testing.assert_allclose(base1, base0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(disp, 0.0)   # absorbed into the plan: the fold restarts
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_local_handoff_hands_on_what_the_pull_back_returns(compiled):
+    """virtual_model local_handoff (Walk2014's): δc evolves exactly as with local (the same joint
+    targets), and the virt_acc handed on is the spring's part of δc̈, 2w δċ + w² δc of the state before
+    the step, so the displacement is in δc or with the planner, never in both: what local's
+    τ_virt/(m z0) put in over the steps equals what was handed on plus what δċ still holds."""
+    out = {}
+    for model in ("local", "local_handoff"):
+        s = stab(virtual_model=model)
+        s.jit = s.jit and compiled             # the Numba step (stabilizer_jit) and the Python one
+        s.set_reference(ref(support=1.0, zmp=(0.02, 0.05)))
+        w = s._w_ret
+        q, va, ret, put = [], [], [], []
+        for k in range(100):
+            dc0, dcv0 = s.dc.copy(), s.dcv.copy()
+            q.append(np.array(s.update(frame(roll=0.3, t=k * s.dt)).positions))
+            va.append(np.array(s.status["virt_acc"]))
+            ret.append(2 * w * dcv0 + w * w * dc0)
+            put.append(s._gv * np.array(s.status["tau_virt"]) / (s.m * s.z0))
+        out[model] = (np.array(q), np.array(va), np.array(ret), np.array(put), s)
+    (q_l, va_l, _, put_l, _), (q_h, va_h, ret_h, put_h, s_h) = out["local"], out["local_handoff"]
+    np.testing.assert_array_equal(q_l, q_h)            # the local model and the targets are untouched
+    np.testing.assert_array_equal(put_l, put_h)
+    np.testing.assert_allclose(va_l, put_l, rtol=1e-12, atol=1e-15)   # local hands on all of it
+    assert np.abs(put_h[:, 1]).max() > 1.0             # the 0.3 rad tilt's torque is not realisable
+    np.testing.assert_allclose(va_h, ret_h, rtol=1e-12, atol=1e-15)
+    assert np.abs(s_h.dc).max() < s_h._dc_lim          # the δc bound did not clip: nothing lost
+    np.testing.assert_allclose(va_h.sum(axis=0) * s_h.dt + s_h.dcv, put_h.sum(axis=0) * s_h.dt,
+                               rtol=1e-9, atol=1e-12)
+    assert np.abs(va_h[-1, 1]) > 0.1 * np.abs(put_h[-1, 1])   # a real share has gone to the planner

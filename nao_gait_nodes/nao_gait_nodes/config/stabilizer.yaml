@@ -40,9 +40,13 @@ virtual_offset_limit_m: 0.03
 # "virt_acc"), the planner folds it into its model (zmp_preview use_virtual_torque), δc stays 0
 # (with local AND a planner that absorbs it, the displacement is counted twice). In handoff the
 # τ_virt handed on is the part of τ_stab not realisable about the plan's ZMP clamped into the
-# polygon (Stabilizer._handoff_virtual_torque_t). Default local (walk2014, dmp, mode_planner);
-# per_gait lipm3d and zmp_preview: handoff (issue 8 item 2, p8x; measured per gait in README
-# "Virtual-torque hand-off per gait").
+# polygon (Stabilizer._handoff_virtual_torque_t). local_handoff = both, the displacement counted
+# once: δc is integrated here with its pull-back as in local, and what the pull-back returns to the
+# plan, 2w δċ + w² δc (the spring's part of δc̈), is what is handed on as virt_acc, so the displaced
+# model is δc here plus what the planner took over, never the same part in both (issue 8 part H2).
+# Default local (dmp, mode_planner); per_gait lipm3d and zmp_preview: handoff (issue 8 item 2, p8x);
+# walk2014: local_handoff (part H2); measured per gait in docs/walking_notes.md "Virtual-torque
+# hand-off per gait".
 virtual_model: local
 # Torso orientation wanted: roll 0, pitch from the reference.
 # Joint targets for the joints the gait does not drive: the reset keyframe's values.
@@ -152,9 +156,18 @@ per_gait:
   lipm3d: {axis_gain_scale: [1.0, 1.0], swing_tilt_compensation: false, virtual_model: handoff,
            servo_sag_feedforward: {enabled: true}}
   # walk2014: the shared defaults (forward faster with the lipm3d setting, 12.6 against 8.5 cm/s
-  # at 15 cm/s commanded, but sideward it then drifts backwards). It keeps the local pull-back
-  # (issue 8 item 2): with handoff (it has no model to fold virt_acc into) the 0.8 N s push took
-  # 5.28 s to reject against 0.00 s, and 0.3277 m/s fell at 15.31 s against 17.50 s.
+  # at 15 cm/s commanded, but sideward it then drifts backwards). virtual_model local_handoff (issue 8
+  # item 2, part H2; with walk2014.yaml use_virtual_torque true): Walk2014 folds the hand-off into its
+  # next foothold (walk2014.py Walk2014Gait.foothold_shift) and the local pull-back stays on top,
+  # because it measurably helps: Walk2014's plan has no sway, so the local δc follows the rock over
+  # the support foot that the plain hand-off passes on as a displacement. Measured (batch 20 s from
+  # t = 0, benchmarks/bench_handoff.py --gaits walk2014 --tests fast push side slow, walk2014_margin.py):
+  # local_handoff / local / handoff (+ the fold): 0.3277 m/s 34.65 / 34.67 / 33.79 cm/s (thesis 32.77),
+  # 0.8 N s push at 10 s rejected 0.00 / 0.00 / 0.65 s (thesis 0.93; pushed at 11 times 9.6-10.6 s:
+  # mean 0.22 / 0.19 s, at most 0.66 / 0.66 s), 0.1043 sideward 11.76 / 10.89 / 11.19 cm/s at 1.06 /
+  # 1.04 / 1.51 cm/m (thesis 10.43; bound 2), 0.15 m/s 15.88 / 15.86 / 15.31 cm/s; nothing fell. handoff
+  # without the fold (nobody uses virt_acc): 33.76 cm/s, push 0.65 s, 11.15 cm/s at 1.45 cm/m. The
+  # pull-back is what the push figure and the forward speed need; the fold adds the sideward gain.
   # swing_tilt_blend_height_m 0.02 (issue 8 p8j; Walk2014's swing apex is 0.015 m + 0.01 |vx 2T| +
   # 0.02 |vy 2T| = 15-16.5 mm, so the measured placement weighs at most 0.89 at the apex): it takes out
   # the touch-down vault (hip/knee targets jumped 7.9 deg in 5 ms) and is measured better than off
@@ -166,11 +179,14 @@ per_gait:
   # 0.15 m/s 15.23 -> 14.23 cm/s, sideward 0.1043 drift 0.19 -> 1.03 cm/m, the T = 0.2 s sway cycle
   # 0.460 -> 0.478 s. 0.01 / 0.015 also walk the ladder and take the 10 s push to 0.00 s (mean 0.36 /
   # 0.32 s) but drift sideward at 5 cm/s 4.78 / 2.25 cm/m (off 1.88, 0.02: 1.58). docs/walking_notes.md part K.
-  walk2014: {swing_tilt_blend_height_m: 0.02}
+  walk2014: {swing_tilt_blend_height_m: 0.02, virtual_model: local_handoff}
   # mode_planner (mode_planner_node): as lipm3d (imu estimate, sagittal loop on, swing sole from the
   # plan): stepping on the spot walked 4 s; zmp_preview's setting (kinematic) fell at 0.96 s (measured,
   # an earlier state of the planner). virtual_model stays local (issue 9 part C, measured with the
   # planner's eq. 12 tau_virt on): handoff fell walking 0.2 m/s at 3.16 s and lost 0.5-1.5 N s of push.
   mode_planner: {axis_gain_scale: [1.0, 1.0], swing_tilt_compensation: false}
-  # dmp: the learned primitives balanced as the thesis does ("Model: Walk2014"): Walk2014's settings
+  # dmp: the learned primitives balanced as the thesis does ("Model: Walk2014"): Walk2014's settings,
+  # but not its hand-off (issue 8 part H2): the primitives replay a fixed layout (learning/gait.py
+  # DmpGait), with no footstep planned online to move, so nothing would fold virt_acc (local_handoff
+  # without a fold is local; handoff without one loses the correction).
   dmp: {}

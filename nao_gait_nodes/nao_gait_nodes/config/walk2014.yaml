@@ -115,3 +115,47 @@ horizon_s: 1.0
 plan_dt_s: 0.01
 stop_settle_s: 0.6           # ASSUMPTION: on a zero command, time to bring the CoM to rest above the feet (about two steps)
 stop_stance_tolerance_m: 0.015  # ASSUMPTION: the walk stops once the swing foot stands this close to the standing stance
+# Honda's virtual-torque hand-off (Honda §II, §III-B, eqs. 1-3; issue 8 item 2): with the stabilizer's
+# virtual_model handoff (or local_handoff), the torque it cannot realise reaches the planner as the state manager's
+# prediction virt_acc = tau_virt / (m z_0). true: Walk2014 integrates it into the displaced model
+# (delta c, delta c-dot per axis, over the current step) and moves the next foothold by its DCM
+# xi_v = delta c + delta c-dot / omega at the support switch (walk2014.py Walk2014Gait.foothold_shift).
+# The stabilizer's virtual_model must go with it (stabilizer.yaml per_gait walk2014: local_handoff, which
+# hands on what its local pull-back returns to the plan). DEFAULT true since issue 8 item 2 (part H2),
+# measured (batch 20 s from t = 0, benchmarks/bench_handoff.py and walk2014_margin.py; against local,
+# the fold off): 0.3277 m/s 34.65 vs 34.67 cm/s, 0.1043 sideward 11.76 cm/s at 1.06 cm/m vs 10.89 at
+# 1.04 (thesis 10.43), 0.125 sideward 13.95 vs 13.22 cm/s, 0.15 m/s 15.88 vs 15.86 cm/s, the 0.8 N s
+# push at 10 s rejected in 0.00 s both; at 11 push times 9.6-10.6 s mean 0.22 vs 0.19 s, at most 0.66 s
+# both (thesis 0.93). The fold acts where the walk goes sideward (outward shifts of the leading foot);
+# walking forward xi_v points inward at nearly every switch (the shifts stay below 0.01 mm) and the
+# pushed run moved one foothold. With virtual_model handoff (no local model) the fold gains nothing over
+# handing on to nobody (33.79 cm/s, push 0.65 s, sideward 11.19 cm/s at 1.51 cm/m; the current step
+# variant below 33.60, 0.42 s, 10.56 at 1.51) and both lose to local. docs/walking_notes.md
+# "Virtual-torque hand-off per gait".
+use_virtual_torque: true
+# Bound of that foothold shift per axis (sagittal, lateral outward) [m]. ASSUMPTION: sagittal 0.03 = the
+# stabilizer's virtual_offset_limit_m (the local model may not be displaced further either; Walk2014's
+# stabilizer has no sagittal loop, axis_gain_scale [0, 1], so nothing is handed on in x today); lateral
+# 0.005 (measured, with local_handoff, batch 20 s, the 0.8 N s push at 11 times 9.6-10.6 s): 0.0025 /
+# 0.005 / 0.01 reject them in 0.22 / 0.22 / 0.22 s mean (0.66 s at most; local 0.19 s, 0.66), 0.015 in
+# 0.43 s mean with 3 of the 11 over the thesis's 0.93 s (1.33 / 1.40 / 1.36 s), 0.03 fell pushed at
+# 10.3 s; sideward at 0.1043 m/s 0.005: 11.76 cm/s at 1.06 cm/m, 0.01: 11.59 at 1.06, 0.015: 11.84 at
+# 0.95. The smallest bound that keeps the sideward gain; 15 mm would also be the most the inner sole
+# edges allow inward (100 - 2 x 38.77 = 22.5 mm apart at foot_spacing_m, NAO_FACTS sole, less 7.5 mm).
+virtual_foothold_limit_m: [0.03, 0.005]
+# Bound of the inward lateral part (towards the support foot) of that shift [m]. ASSUMPTION (measured):
+# Walk2014's plan has no sway, so in every single support the stabilizer's lateral error is the rock
+# over the support foot, and the hand-off's xi_v points towards the support side by 4-8 cm per step
+# (virtual_model handoff; a foothold moved by it crosses the feet: clipped to 15 mm each way, 0.3277 m/s
+# fell at 3.53 s). 0 = only the outward part is answered (a capture step away from the support foot; an
+# inward displacement is answered by the other foot a step later, where it points outward). With
+# local_handoff (outward bound 0.015) an inward bound of 0.005 rejects the push at 10/10.15/10.5 s in
+# 1.57/1.27/1.53 s (0.00 with 0).
+virtual_foothold_inward_limit_m: 0.0
+# Which foothold answers xi_v: next = the following step's, once, at the support switch (rUNSWift
+# re-plans each step from the new support foot there); current = the landing of the step in progress,
+# re-planned at every plan (Honda's 20 ms planner cycle) until touch-down. next (measured, with
+# local_handoff and an outward bound of 0.015): current walks 0.3277 m/s at 33.16 cm/s but sideward only
+# 8.97 cm/s at 0.1043 (thesis 10.43); with virtual_model handoff, next fell at 3.59 s at 0.3277 m/s
+# (with a 15 mm inward bound: the hand-off of the bare rock moved every foothold by the bound).
+virtual_foothold_step: next

@@ -73,6 +73,22 @@ execute it:
   figure is worse, so the default is kept; config/walk2014.yaml).
   The Plan carries them in ``plan.ankle_offset`` (pitch, roll per sample, for the current
   step; the side is ``plan.support``); the stabilizer adds them to the support ankle joints.
+* Honda's virtual-torque hand-off (``use_virtual_torque``; Honda §II and §III-B, eqs. 1-3; the
+  stabilizer's ``virtual_model: local_handoff``, Walk2014's default, or ``handoff``): the torque the
+  stabilizer could not realise at the ground reaches the planner as the state manager's prediction
+  ``virt_acc`` (eq. 2, the mean over the last ``virt_dt_s``; with local_handoff the part of
+  τ_virt/(m z_0) the stabilizer's local model has returned to the plan). Walk2014 has no dynamic model to fold it into (ZMP preview
+  does: :meth:`ZmpPreviewGait._fold_virtual`), so it keeps the displaced model's state per axis
+  itself, δċ += a_v·dt, δc += a_v·dt²/2 + δċ·dt, carried over the current step
+  (:meth:`Walk2014Gait._fold_virtual`), and answers it the way Honda's planner answers a displaced
+  model, with its footsteps: at the support switch (where rUNSWift re-plans the step from the new
+  support foot) the next foothold moves by the displaced model's DCM ξ_v = δc + δċ/ω
+  (ω = sqrt(g/h), the LIP of eq. 2), clipped to ±``virtual_foothold_limit_m`` sagittally and to its
+  outward part laterally (``virtual_foothold_inward_limit_m`` 0: Walk2014's plan has no sway, so the
+  rock over the support foot reaches the planner as an inward displacement at every switch; the
+  ``virtual_foothold_step: current`` option moves the step in progress instead); the body,
+  planned relative to the support foot, follows it one step later, so the displacement is then part
+  of the plan and ξ_v starts again from 0 (:meth:`Walk2014Gait.foothold_shift`).
 * ``plan.support`` is 0 (double support) while the swing sole is planned lower
   than ``double_support_height_m``; the step timing is the FSR's, so the
   fixed-timing FootstepPlanner is not used.
@@ -250,6 +266,11 @@ class W14Phase:
     swing_ramp: float = 0.25         # ramp fraction of the smooth trapezoid
     T_body: Optional[float] = None   # period of the body's forward profile (None: T); > T when it spans the
                                      # step period the FSR really ends (``body_spans_measured_period``)
+    rel_w1_plan: Optional[np.ndarray] = None   # rel_w1 before the hand-off's foothold shift (None: rel_w1)
+
+    def __post_init__(self):
+        if self.rel_w1_plan is None:
+            self.rel_w1_plan = np.array(self.rel_w1, dtype=float)
 
     @property
     def T_end(self) -> float:
@@ -332,6 +353,23 @@ class Walk2014Gait:
         self._uses_measured_period = bool(c["stride_uses_measured_period"] or c["body_spans_measured_period"]
                                           or c["lateral_stride_period"] == "measured")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
+        lim = np.asarray(c["virtual_foothold_limit_m"], dtype=float)
+        if lim.shape != (2,) or not np.all(np.isfinite(lim)) or np.any(lim < 0):
+            raise ValueError(f"virtual_foothold_limit_m must be two finite values >= 0 [m] (sagittal, lateral), "
+                             f"got {c['virtual_foothold_limit_m']!r}")
+        inward = c["virtual_foothold_inward_limit_m"]
+        if not (isinstance(inward, (int, float)) and math.isfinite(inward) and inward >= 0):
+            raise ValueError(f"virtual_foothold_inward_limit_m must be a finite value >= 0 [m], got {inward!r}")
+        if c["virtual_foothold_step"] not in ("current", "next"):
+            raise ValueError(f"virtual_foothold_step must be 'current' or 'next', got {c['virtual_foothold_step']!r}")
+        if not isinstance(c["use_virtual_torque"], bool):
+            raise ValueError(f"use_virtual_torque must be true or false, got {c['use_virtual_torque']!r}")
+        self._foothold_lim = lim
+        #: the displaced model's state handed on by the stabilizer since the last switch: rows δc, δċ
+        #: (world x, y) [m, m/s] (use_virtual_torque; Honda §III-B)
+        self.virtual_displacement = np.zeros((2, 2))
+        #: the last foothold shift ξ_v applied at a support switch (world x, y) [m]
+        self.last_foothold_shift = np.zeros(2)
         self.logic = FsrSwitchLogic(c)
         self.gyro_filter = FirstOrderFilter(c["gyro_omega_c_radps"], c["gyro_dt_s"], "exact", y0=np.zeros(2))
         self._cmd = np.zeros(3)
@@ -359,6 +397,8 @@ class Walk2014Gait:
         self._t_fsr = None
         self._T_meas = None
         self.switch_times = []
+        self.virtual_displacement = np.zeros((2, 2))
+        self.last_foothold_shift = np.zeros(2)
         self.logic.reset()
         self.gyro_filter.reset(np.zeros(2))
 
@@ -386,6 +426,9 @@ class Walk2014Gait:
         gyro = np.zeros(2) if state is None else np.asarray(state.gyro, dtype=float).reshape(-1)[:2]
         g_f = np.asarray(self.gyro_filter.update(gyro, dt))
         samples = self._fsr_samples(t_s, state)
+        pred = getattr(state, "predicted", None) if self.cfg["use_virtual_torque"] else None
+        if pred is not None and pred.get("virt_acc") is not None and self._phase is not None:
+            self._fold_virtual(np.asarray(pred["virt_acc"], dtype=float)[:2], float(pred.get("virt_dt_s", 0.0)))
         if self._phase is None:
             for t_k, fsr_k in samples:
                 self.logic.update(0.0, 1.0, fsr_k, 1, self._fsr_dt(t_k))
@@ -412,10 +455,20 @@ class Walk2014Gait:
                 a = self.cfg["period_average_weight"]
                 self._T_meas = dur if self._T_meas is None else (1 - a) * self._T_meas + a * dur
             self._step = self._ratchet(self._step)
-            self._phase = self._next_phase(ph, t_k, self._step)
+            shift = None
+            if self.cfg["use_virtual_torque"] and self.cfg["virtual_foothold_step"] == "next":
+                shift = self.last_foothold_shift = self.foothold_shift(ph.side, ph.swing(t_k)[3])
+            # the step's displacement is answered (its foothold has landed by it): the fold restarts
+            self.virtual_displacement = np.zeros((2, 2))
+            self._phase = self._next_phase(ph, t_k, self._step, shift)
             self.logic.new_step()
             self.switch_times.append(t_k)
         ph = self._phase
+        if self.cfg["use_virtual_torque"] and self.cfg["virtual_foothold_step"] == "current" and t_s < ph.t0 + ph.T:
+            # Honda's planner re-plans every 20 ms: the landing of the step in progress answers the
+            # displacement so far (until touch-down at t0 + T; the sole then stays where it landed)
+            self.last_foothold_shift = self.foothold_shift(-ph.side, float(ph.support[3]))
+            ph.rel_w1 = ph.rel_w1_plan + _rot(ph.support[3]).T @ self.last_foothold_shift
         # predicted rest of the plan: current step ends at T (or imminently when late)
         phases = [ph]
         t_end = t_s + self.cfg["horizon_s"]
@@ -444,6 +497,29 @@ class Walk2014Gait:
         k_pitch = c["k_ankle_pitch"] if wy >= 0 else k_back
         return np.clip(np.array([k_pitch * wy, c["k_ankle_roll"] * float(gyro_filtered[0])]),
                        -c["max_ankle_offset_rad"], c["max_ankle_offset_rad"])
+
+    def _fold_virtual(self, a_v: np.ndarray, dt: float) -> None:
+        """Honda §III-B: the mean virtual CoM acceleration a_v = τ_virt/(m z_0) [m/s²] (eq. 2) of the
+        last ``dt`` s displaces the desired model: δċ += a_v·dt, δc += a_v·dt²/2 + δċ_old·dt
+        (per world axis; the stabilizer's τ axes are the world's, as ZMP preview folds them)."""
+        if not (math.isfinite(dt) and dt >= 0) or not np.all(np.isfinite(a_v)):
+            raise ValueError(f"virtual acceleration must be finite with dt >= 0, got {a_v!r}, {dt!r}")
+        d = self.virtual_displacement
+        d[0] += d[1] * dt + 0.5 * a_v * dt * dt
+        d[1] += a_v * dt
+
+    def foothold_shift(self, swing_side: int, yaw: float) -> np.ndarray:
+        """The foothold shift [m] (world x, y) answering the displaced model: its DCM
+        ξ_v = δc + δċ/ω (ω = sqrt(g/h), Honda eq. 2's LIP; §III-B: the planner answers the
+        displaced model with its footsteps), in the support sole's frame
+        (yaw [rad]) clipped sagittally to ±virtual_foothold_limit_m[0] and laterally to
+        [−virtual_foothold_inward_limit_m, virtual_foothold_limit_m[1]] towards the swing side
+        (swing_side +1: the left foot swings, outward = +y)."""
+        d = self.virtual_displacement
+        xi = _rot(yaw).T @ (d[0] + d[1] / self.k_c)
+        lim_x, lim_out = self._foothold_lim
+        out = float(np.clip(swing_side * xi[1], -self.cfg["virtual_foothold_inward_limit_m"], lim_out))
+        return _rot(yaw) @ np.array([float(np.clip(xi[0], -lim_x, lim_x)), swing_side * out])
 
     def _fsr_samples(self, t_s: float, state: Optional[RobotState]):
         """The FSR samples to process at this plan: the 5 ms history when the state carries it,
@@ -493,8 +569,11 @@ class Walk2014Gait:
         return step + np.array([np.clip(d[0], -c["forward_change_mps"], c["forward_change_mps"]),
                                 np.clip(d[1], -c["left_change_mps"], c["left_change_mps"]), d[2]])
 
-    def _next_phase(self, ph: W14Phase, t_sw: float, step: np.ndarray) -> W14Phase:
-        """Support switch at t_sw: the swing foot (where it is) becomes the support."""
+    def _next_phase(self, ph: W14Phase, t_sw: float, step: np.ndarray,
+                    foothold_shift: Optional[np.ndarray] = None) -> W14Phase:
+        """Support switch at t_sw: the swing foot (where it is) becomes the support.
+        foothold_shift: world (x, y) [m] added to the new swing sole's target (the hand-off's ξ_v,
+        :meth:`foothold_shift`); None for the predicted steps of the horizon."""
         c = self.cfg
         vx, vy, wz = step
         new_support = ph.swing(t_sw).copy()
@@ -526,6 +605,8 @@ class Walk2014Gait:
             # the swing sole lands at T, still ahead of the body's (linear) forward profile, which
             # ends at T_body: land it where the body will have it at +d/2 at T_body
             rel_w1[0] += (rel_s0[0] - rel_s1[0]) * (T_body - T) / T_body
+        if foothold_shift is not None:
+            rel_w1 = rel_w1 + R.T @ np.asarray(foothold_shift, dtype=float)
         turn = wz * 2.0 * T if (wz != 0 and np.sign(wz) == swing_side) else 0.0
         lift = c["base_foot_lift_m"] + c["lift_forward_gain"] * abs(vx * 2 * T) + c["lift_left_gain"] * abs(l_cycle)
         return W14Phase(side=side, t0=t_sw, T=T, support=new_support, swing0=new_swing0,
