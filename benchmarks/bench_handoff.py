@@ -26,7 +26,7 @@ from concurrent.futures import ProcessPoolExecutor
 from nao_gait_nodes.evaluation import scenarios as S
 
 GAITS = ("zmp_preview", "lipm3d", "walk2014")
-VARIANTS = ("local", "handoff_1.0", "handoff_0.5", "handoff_0.25")
+VARIANTS = ("local", "local_handoff", "handoff_1.0", "handoff_0.5", "handoff_0.25")
 TESTS = {"fast": ("forward_thesis", None), "push": ("push", None), "slow": ("forward", 0.15),
          # further commands (not in the default set): 0.10 and 0.20 m/s forward, the thesis's sideward
          "fwd10": ("forward", 0.10), "fwd20": ("forward", 0.20), "side": ("sideward_thesis", None),
@@ -47,7 +47,7 @@ def variant_config(gait: str, variant: str) -> tuple:
     variant = variant[:-len("_nofold")] if nofold else variant
     parts = variant.split("_")
     if parts[0] != "handoff" or len(parts) not in (2, 3) or (len(parts) == 3 and not parts[2].startswith("dcm")):
-        raise ValueError(f"variant must be local or handoff_<gain>[_dcm<limit m>], got {variant!r}")
+        raise ValueError(f"variant must be local, local_handoff or handoff_<gain>[_dcm<limit m>][_nofold], got {variant!r}")
     g = float(parts[1])
     gc = {"use_virtual_torque": not nofold} if folds else {}
     if len(parts) == 3 and gait == "zmp_preview":     # zmp_preview.virtual_dcm_limit_m (0 = unbounded)

@@ -203,3 +203,24 @@ def test_local_handoff_hands_on_what_the_pull_back_returns(compiled):
     np.testing.assert_allclose(va_h.sum(axis=0) * s_h.dt + s_h.dcv, put_h.sum(axis=0) * s_h.dt,
                                rtol=1e-9, atol=1e-12)
     assert np.abs(va_h[-1, 1]) > 0.1 * np.abs(put_h[-1, 1])   # a real share has gone to the planner
+
+
+def test_walk2014_current_step_option_moves_the_landing_in_progress():
+    """virtual_foothold_step current (the option): the landing of the step in progress follows the
+    displaced model's ξ_v at each plan (outward part, bounded), the body's plan does not move."""
+    from nao_gait_nodes.gaits.walk2014 import Walk2014Gait
+    l0, r0 = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])
+    g = Walk2014Gait({"use_virtual_torque": True, "virtual_foothold_step": "current"})
+    g.reset(_state(0.0), l0, r0)
+    g.set_command(0.2, 0.0, 0.0)
+    g.plan(0.0, _state(0.0))
+    swing_side = -g.phase.side
+    a_y = 0.01 * swing_side                    # outward for the foot in the air
+    for n in range(1, 6):
+        g.plan(n * 0.02, _state(n * 0.02, (0.0, a_y)))
+    ph = g.phase
+    t_f = 5 * 0.02
+    xi = a_y * t_f ** 2 / 2 + a_y * t_f / math.sqrt(9.81 / 0.26)
+    assert 0 < abs(xi) < 0.005
+    np.testing.assert_allclose(ph.rel_w1 - ph.rel_w1_plan, [0.0, xi], rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(g.last_foothold_shift, [0.0, xi], rtol=1e-9, atol=1e-15)
