@@ -191,9 +191,9 @@ kinematic_dcm_deadband_m: [0.015, 0.035]
 parallel: true               # evaluate the modes in persistent worker processes (parallel.py)
 # processes planning the modes (the node's process plus parallel_processes - 1 workers); null: one per
 # mode. MEASURED (benchmarks/bench_mode_planner.py --cycles 120 --processes 2,3 --cost-memory 1,4, 2 CPUs
-# shared with other work at load 0.7-1.1, issue 9 part P pass 2): 2 processes 1.20-1.24x serial (median),
-# p99 4.6-5.0 ms against serial's 5.7-5.8 ms; 3 processes 1.10-1.12x, p99 5.1-5.2 ms (a third process on
-# 2 cores waits for one). Whole modes cap any split at ~1.6x with no overhead at all. So 2, one per core of
+# shared with other work at load 0.5-1.1, issue 9 part P pass 2, 4 runs): 2 processes 1.15-1.24x serial
+# (median), p99 3.8-5.0 ms against serial's 4.9-5.8 ms; 3 processes 1.10-1.16x, p99 4.4-5.2 ms (a third
+# process on 2 cores waits for one). Whole modes cap any split at ~1.6x with no overhead at all. So 2, one per core of
 # this 2-core machine; set parallel: false where the second core is taken (there the workers buy nothing).
 parallel_processes: 2
 # the deal: longest first by each mode's longest time of the last N cycles (ASSUMPTION: 4 = 80 ms, so a
