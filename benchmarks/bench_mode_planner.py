@@ -4,7 +4,7 @@
 
 Feeds the evaluators the same PlannerInputs (a pushed state, so the footstep/timing descent
 runs, and an undisturbed one), one evaluator after the other within each cycle (so they share
-the machine's load): serial with `cycle_cache: false` (every candidate of eq. 19 evaluated on its
+the machine's load; each cycle starts with the next evaluator, so none gains from its place): serial with `cycle_cache: false` (every candidate of eq. 19 evaluated on its
 own, nothing shared: the reference the fast path must equal), serial (the default cycle: cache,
 stacked footstep candidates, planner_jit's kernels), and the process evaluators
 (parallel.ProcessEvaluator with 2 or 3 processes); checks they all return identical results bit for
@@ -124,7 +124,13 @@ def main(argv=None):
                     "planner runs in a process of its own, so compare revisions with each other (e.g. "
                     "--against cf2c2c8,HEAD): that process alone made the same code ~1.2-1.3x slower than the "
                     "in-process serial here")
+    ap.add_argument("--cost-memory", default="4", help="ProcessEvaluator's cost_memory_cycles (comma list: "
+                    "each process count with each)")
+    ap.add_argument("--spin-us", default="0", help="ProcessEvaluator's spin_s in µs: how long the caller polls "
+                    "for a worker's answer before blocking (comma list)")
     a = ap.parse_args(argv)
+    spins = [float(v) for v in a.spin_us.split(",") if v]
+    memories = [int(c) for c in a.cost_memory.split(",") if c]
     modes = ["walk", "run", "hop"]
     ins = inputs(a.cycles)
     procs = [int(p) for p in a.processes.split(",") if p]
@@ -137,7 +143,11 @@ def main(argv=None):
             if procs:
                 evs[f"{procs[0]} processes at {rev}"] = RevisionEvaluator(rev, modes, procs[0])
         for p in procs:
-            evs[f"{p} processes"] = ProcessEvaluator(modes, processes=p)
+            for c in memories:
+                for sp in spins:
+                    evs[f"{p} processes" + (f", cost memory {c}" if len(memories) > 1 else "")
+                        + (f", spin {sp:g} us" if len(spins) > 1 else "")] = \
+                        ProcessEvaluator(modes, processes=p, cost_memory_cycles=c, spin_s=sp * 1e-6)
         for i in ins[:3]:                      # warm up all
             for ev in evs.values():
                 ev.evaluate(i)
@@ -146,11 +156,16 @@ def main(argv=None):
         cpu = {k: [] for k, ev in evs.items()                                           # CPU time [s]
                if isinstance(ev, SerialEvaluator) or (isinstance(ev, RevisionEvaluator) and ev.processes is None)}
         per_mode = {m: [] for m in modes}
+        phases = {k: [] for k in dispatch}
         same = True
         ser_ctx = evs["serial (3 modes in turn)"].ctx
-        for i in ins:
+        items = list(evs.items())
+        for c, i in enumerate(ins):
             res = {}
-            for k, ev in evs.items():
+            # each cycle starts one evaluator further on: which one runs first after the per-mode loop
+            # changed its time by ~0.15-0.2 ms (a process evaluator right after a serial one found its
+            # worker's core idle), so every evaluator takes every place equally often
+            for k, ev in items[c % len(items):] + items[:c % len(items)]:
                 t0, c0 = time.perf_counter(), time.process_time()
                 res[k] = ev.evaluate(i)
                 times[k].append(ev.last_s if isinstance(ev, RevisionEvaluator) else time.perf_counter() - t0)
@@ -158,6 +173,7 @@ def main(argv=None):
                     cpu[k].append(ev.last_cpu_s if isinstance(ev, RevisionEvaluator) else time.process_time() - c0)
                 if k in dispatch:              # wall - the longest process's own planning time
                     dispatch[k].append(ev.last_cycle["wall_s"] - max(ev.last_cycle["busy_s"]))
+                    phases[k].append(dict(ev.last_cycle))
             for m in modes:                    # each mode alone (serial): the bound of a split into processes
                 t0 = time.perf_counter()
                 evaluate_mode(i, m, ser_ctx)
@@ -194,13 +210,42 @@ def main(argv=None):
             dynamic.append(col.sum() / max(free))
         print(f"{p} processes, no overhead, by the last cycle's times: dealt out once per cycle "
               f"{np.median(static):.2f}x median, as the processes become free {np.median(dynamic):.2f}x")
+        for c in memories:                     # ProcessEvaluator's deal: longest first by the longest of the last c cycles
+            free_c = []
+            for k in range(1, pm.shape[1]):
+                est = pm[:, max(0, k - c):k].max(axis=1)
+                free = [0.0] * p
+                for j in sorted(range(len(modes)), key=lambda j: -est[j]):
+                    free[free.index(min(free))] += pm[j, k]
+                free_c.append(pm[:, k].sum() / max(free))
+            print(f"{p} processes, no overhead, dealt out as the processes become free, longest first by each mode's "
+                  f"longest time of the last {c} cycles (cost_memory_cycles={c}): {np.median(free_c):.2f}x median")
     c_ser = np.median(cpu["serial (3 modes in turn)"])
     print("serial CPU time per cycle (process_time, less sensitive to the load than wall time), median: "
           + "; ".join(f"{k} {np.median(v) * 1e3:.2f} ms ({np.median(v) / c_ser:.2f}x serial)" for k, v in cpu.items()))
     for k, v in dispatch.items():
         d = np.array(v) * 1e3
-        print(f"{k}: per-cycle dispatch cost (cycle wall time - the longest process's own planning time: pipes, "
-              f"pickling, waiting for a core) median {np.median(d):.2f} ms, p99 {np.percentile(d, 99):.2f} ms")
+        print(f"{k}: per-cycle dispatch cost (cycle wall time - the longest process's own planning time: the "
+              f"shared-memory codec, the pipes' wake-ups, waiting for a core) median {np.median(d):.2f} ms, "
+              f"p99 {np.percentile(d, 99):.2f} ms")
+        ser_t = np.array(times["serial (3 modes in turn)"])
+        tot = np.array([sum(c["busy_s"]) for c in phases[k]])
+        top = np.array([max(c["busy_s"]) for c in phases[k]])
+        print(f"{k}: the modes' own planning time, all processes together / serial's in the same cycle: median "
+              f"{np.median(tot / ser_t):.2f}x (above 1: the processes slowed each other down, e.g. sharing a core "
+              f"with the machine's other load); the longest process's / serial's: median {np.median(top / ser_t):.2f}x")
+        ph = [c for c in phases[k] if c.get("woken_s")]
+        if ph:                               # worker 1's part of it (perf_counter is one clock for all processes)
+            parts = {"input written": [c["send_s"] for c in ph],
+                     "worker 1 woken": [c["woken_s"][0] for c in ph],
+                     "its answer written (after its modes)": [c["answered_s"][0] - c["woken_s"][0] - c["busy_s"][1]
+                                                              for c in ph],
+                     "its answer received": [c["received_s"][0] - max(c["answered_s"][0], c["own_s"]) for c in ph],
+                     "the caller waiting for it": [max(0.0, c["received_s"][-1] - c["own_s"]) for c in ph],
+                     "results read": [c["read_s"] for c in ph]}
+            print(f"{k}, where it goes (median / p99 [ms]; 'received' counts from the later of its answer and the "
+                  f"caller's own share): " + "; ".join(f"{n} {np.median(v) * 1e3:.3f} / {np.percentile(v, 99) * 1e3:.3f}"
+                                                       for n, v in parts.items()))
     print("serial time per mode, median [ms]: " + ", ".join(f"{m} {np.median(pm[j]) * 1e3:.2f}" for j, m in enumerate(modes)))
     return 0 if same else 1
 

@@ -78,7 +78,11 @@ class ModePlanner:
         self.events = []
         self.history = []
         if self._evaluator is None:
-            self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]))
+            n = c["parallel_processes"]          # (no more processes than modes: one when only walk is planned)
+            self._evaluator = make_evaluator(self.modes, self._config, bool(c["parallel"]),
+                                             None if n is None else min(int(n), len(self.modes)),
+                                             cost_memory_cycles=int(c["parallel_cost_memory_cycles"]),
+                                             spin_s=float(c["parallel_spin_s"]))
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Walk command; the turn wz is not planned (this planner keeps the heading: R_z = I)."""
