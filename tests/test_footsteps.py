@@ -170,3 +170,17 @@ def test_fast_paths_give_the_reference_floats_bit_for_bit():
     phases = np.concatenate([np.linspace(-0.1, 1.1, 2401), [0.25, 0.75, 0.0, 1.0]])
     arr = smooth_trapezoid01(phases, 0.25)
     assert [smooth_trapezoid01(float(p), 0.25) for p in phases] == arr.tolist()
+
+
+def test_zmp_reference_of_samples_before_the_first_step_and_nan_is_quiet_and_exact():
+    """A -inf sample (before the first step: the feet's midpoint) takes no part in the double
+    support's ramp, so no 'invalid value' warning; NaN samples and unsorted times give the plain
+    loop's floats too (review of issue 11)."""
+    import warnings
+    fp = make((0.2, 0.05, 0.2))
+    t = fp.steps_until(3.0)[2].t_start + 0.01
+    for ts in (np.array([-np.inf, t, t + 0.3]), np.array([t + 0.3, 0.0, t]), np.array([t, np.nan])):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            got = fp.zmp_reference(ts)
+        np.testing.assert_array_equal(got, _zmp_reference_loop(fp, ts))

@@ -385,7 +385,7 @@ class FootstepPlanner:
         Q = pts[kk]       # sup[k - 1], or mid for the run's first step (k == 0 only when first == 0)
         t_st = starts[kk]
         t_li = np.array([s.t_lift for s in window])[kk]
-        ramp = (ts < t_li) & (t_li > t_st)
+        ramp = ~before & (ts < t_li) & (t_li > t_st)   # (before: mid; a -inf sample would give nan * 0 here)
         a = (ts[ramp] - t_st[ramp]) / (t_li[ramp] - t_st[ramp])
         out[:] = P
         out[ramp] = Q[ramp] + a[:, None] * (P[ramp] - Q[ramp])
