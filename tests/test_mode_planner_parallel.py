@@ -166,3 +166,23 @@ def test_taking_a_mode_waits_for_the_counter_lock_and_the_caller_gives_up_on_a_s
             p.join(10)
             held.clear()
             counter.value = 0
+
+
+@pytest.mark.parametrize("key, value", [("parallel_processes", 0), ("parallel_processes", 2.5),
+                                        ("parallel_processes", True), ("parallel_cost_memory_cycles", 0),
+                                        ("parallel_spin_s", float("nan")), ("parallel_spin_s", -0.001),
+                                        ("pendulum_cache_entries", None), ("pendulum_cache_entries", 0),
+                                        ("parallel", "false")])
+def test_bad_cycle_settings_are_refused_at_load_naming_the_key(key, value):
+    """The transport's and the cache's keys (issue 9 part P): refused when the config loads, by name,
+    not truncated (2.5 processes), silently off (a NaN spin) or a TypeError in the first cycle."""
+    from mode_planner_node.config import load_config
+    with pytest.raises(ValueError, match=key):
+        load_config({key: value})
+
+
+def test_process_evaluator_refuses_a_fractional_process_count_and_a_bad_spin():
+    with pytest.raises(ValueError, match="processes must be None or an integer"):
+        ProcessEvaluator(MODES, processes=2.5)
+    with pytest.raises(ValueError, match="spin_s"):
+        ProcessEvaluator(MODES, processes=1, spin_s=float("nan"))

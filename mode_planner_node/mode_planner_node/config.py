@@ -37,11 +37,32 @@ def load_config(overrides: Optional[dict] = None) -> dict:
     if g is not None and not (isinstance(g, (int, float)) and not isinstance(g, bool) and g >= 0):
         raise ValueError(f"jump_min_walk_cost must be null or a number >= 0, got {g!r}")
     _check_flywheel(cfg)
+    _check_cycle_settings(cfg)
     return cfg
 
 
 def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_count(v, minimum: int = 1) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= minimum
+
+
+def _check_cycle_settings(cfg: dict) -> None:
+    """The cycle's transport and cache settings (parallel.py, PlannerContext.share): a bad value is an
+    error naming its key at load, not a silent truncation (2.5 processes -> 2), a spin that is
+    silently off (NaN, negative) or a TypeError in the first cycle (pendulum_cache_entries null)."""
+    if not isinstance(cfg["parallel"], bool):
+        raise ValueError(f"parallel must be true or false, got {cfg['parallel']!r}")
+    n = cfg["parallel_processes"]
+    if n is not None and not _is_count(n):
+        raise ValueError(f"parallel_processes must be null (one per mode) or an integer >= 1, got {n!r}")
+    for key in ("parallel_cost_memory_cycles", "pendulum_cache_entries"):
+        if not _is_count(cfg[key]):
+            raise ValueError(f"{key} must be an integer >= 1, got {cfg[key]!r}")
+    if not (_is_number(cfg["parallel_spin_s"]) and cfg["parallel_spin_s"] >= 0):
+        raise ValueError(f"parallel_spin_s must be a finite number >= 0 [s], got {cfg['parallel_spin_s']!r}")
 
 
 def _check_flywheel(cfg: dict) -> None:

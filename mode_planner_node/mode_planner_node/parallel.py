@@ -409,6 +409,10 @@ class ProcessEvaluator:
                  processes: Optional[int] = None, slot_bytes: int = 65536, cost_memory_cycles: int = 4,
                  spin_s: float = 0.0):
         self.modes = list(modes)
+        if processes is not None and (isinstance(processes, bool) or int(processes) != processes):
+            raise ValueError(f"processes must be None or an integer, got {processes!r}")
+        if not (math.isfinite(float(spin_s)) and float(spin_s) >= 0):
+            raise ValueError(f"spin_s must be a finite number >= 0 [s], got {spin_s!r}")
         n = len(self.modes) if processes is None else int(processes)
         if not 1 <= n <= len(self.modes):
             raise ValueError(f"processes must be in 1..{len(self.modes)} (the modes), got {n}")
