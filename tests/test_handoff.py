@@ -224,3 +224,24 @@ def test_walk2014_current_step_option_moves_the_landing_in_progress():
     assert 0 < abs(xi) < 0.005
     np.testing.assert_allclose(ph.rel_w1 - ph.rel_w1_plan, [0.0, xi], rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(g.last_foothold_shift, [0.0, xi], rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("key, value", [("virtual_foothold_limit_m", [True, 0.005]),
+                                        ("virtual_foothold_limit_m", 0.005),
+                                        ("virtual_foothold_limit_m", ["0.03", 0.005]),
+                                        ("virtual_foothold_limit_m", [0.03, -0.005]),
+                                        ("virtual_foothold_inward_limit_m", True),
+                                        ("virtual_foothold_inward_limit_m", float("nan")),
+                                        ("virtual_foothold_step", "later"), ("use_virtual_torque", 1)])
+def test_walk2014_refuses_bad_hand_off_settings_naming_the_key(key, value):
+    """Walk2014's hand-off keys (issue 8 part H2): a bool or a string is not a bound in metres."""
+    from nao_gait_nodes.gaits.walk2014 import Walk2014Gait
+    with pytest.raises(ValueError, match=key):
+        Walk2014Gait({key: value})
+
+
+def test_dmp_weights_file_of_the_wrong_type_is_a_clear_error():
+    from nao_gait_nodes.learning.gait import weights_file_path
+    with pytest.raises(ValueError, match="weights_file must be a file name"):
+        weights_file_path(5)
+    assert weights_file_path("dmp_power_weights.npz").is_file()     # the shipped default, from the config directory

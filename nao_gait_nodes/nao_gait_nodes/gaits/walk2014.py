@@ -353,12 +353,15 @@ class Walk2014Gait:
         self._uses_measured_period = bool(c["stride_uses_measured_period"] or c["body_spans_measured_period"]
                                           or c["lateral_stride_period"] == "measured")
         self.k_c = pendulum_constant(c["g_mps2"], c["com_height_m"])
-        lim = np.asarray(c["virtual_foothold_limit_m"], dtype=float)
+        raw = c["virtual_foothold_limit_m"]
+        lim = np.asarray(raw, dtype=float) if isinstance(raw, (list, tuple)) and not any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in raw) else np.full(1, np.nan)
         if lim.shape != (2,) or not np.all(np.isfinite(lim)) or np.any(lim < 0):
             raise ValueError(f"virtual_foothold_limit_m must be two finite values >= 0 [m] (sagittal, lateral), "
                              f"got {c['virtual_foothold_limit_m']!r}")
         inward = c["virtual_foothold_inward_limit_m"]
-        if not (isinstance(inward, (int, float)) and math.isfinite(inward) and inward >= 0):
+        if not (isinstance(inward, (int, float)) and not isinstance(inward, bool) and math.isfinite(inward)
+                and inward >= 0):
             raise ValueError(f"virtual_foothold_inward_limit_m must be a finite value >= 0 [m], got {inward!r}")
         if c["virtual_foothold_step"] not in ("current", "next"):
             raise ValueError(f"virtual_foothold_step must be 'current' or 'next', got {c['virtual_foothold_step']!r}")

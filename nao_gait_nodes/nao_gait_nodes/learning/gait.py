@@ -49,6 +49,9 @@ def _learned(kind: str) -> D.DMP:
 def weights_file_path(weights_file: str) -> Path:
     """gait.weights_file as a path: as given when it exists (absolute, or relative to the working
     directory), else in the package's config directory (where the shipped PoWER weights live)."""
+    if not isinstance(weights_file, (str, Path)):
+        raise ValueError(f"gait.weights_file must be a file name (an .npz written by `learn`) or null, "
+                         f"got {weights_file!r}")
     p = Path(weights_file)
     if p.is_file():
         return p
