@@ -184,3 +184,15 @@ def test_zmp_reference_of_samples_before_the_first_step_and_nan_is_quiet_and_exa
             warnings.simplefilter("error")
             got = fp.zmp_reference(ts)
         np.testing.assert_array_equal(got, _zmp_reference_loop(fp, ts))
+
+
+def test_a_replaced_step_does_not_carry_the_old_poses_swing_constants():
+    """Step.swing_consts (feet_at's cache, issue 11) is no __init__ field: dataclasses.replace with
+    new poses starts without it instead of swinging towards the old target."""
+    import dataclasses
+    fp = make((0.2, 0.0, 0.0))
+    s = next(s for s in fp.steps_until(3.0) if s.swing == LEFT)
+    fp.feet_at(0.5 * (s.t_lift + s.t_end))
+    assert s.swing_consts is not None
+    moved = dataclasses.replace(s, to_pose=s.to_pose + np.array([0.05, 0.0, 0.0, 0.1]))
+    assert moved.swing_consts is None

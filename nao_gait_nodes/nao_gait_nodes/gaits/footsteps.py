@@ -162,8 +162,10 @@ class Step:
     support_pose: np.ndarray   # (4,) the standing foot
     frame: np.ndarray          # (3,) walking frame x, y, yaw after this step
     disp: np.ndarray           # (3,) frame displacement of this step (local dx, dy, dyaw)
-    # swing_constants(from_pose, to_pose), computed at the first swing sample (the poses never change)
-    swing_consts: Optional[tuple] = field(default=None, repr=False, compare=False)
+    # swing_constants(from_pose, to_pose), computed at the first swing sample (the planner never
+    # changes a step's poses); not an __init__ argument, so dataclasses.replace(step, to_pose=...)
+    # gives a step that computes its own rather than carrying the old poses' constants
+    swing_consts: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def support(self) -> int:
