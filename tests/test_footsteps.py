@@ -196,3 +196,27 @@ def test_a_replaced_step_does_not_carry_the_old_poses_swing_constants():
     assert s.swing_consts is not None
     moved = dataclasses.replace(s, to_pose=s.to_pose + np.array([0.05, 0.0, 0.0, 0.1]))
     assert moved.swing_consts is None
+
+
+def test_swing_samples_equal_the_plain_formula_of_before_issue_11():
+    """feet_at's swing foot against the pre-issue-11 formula written out (NumPy's cos, the array
+    path of the blend, p_to - p_from per sample): the test above compares feet_at with swing_pose,
+    which now runs the same swing_pose_between, so only this one backs 'bit for bit' (review)."""
+    from nao_gait_nodes.gaits.footsteps import smooth01, smooth_trapezoid01
+    for profile in ("smooth_trapezoid", "quintic"):
+        fp = make((0.2, 0.05, 0.3), swing_profile=profile)
+        n = 0
+        for t in np.linspace(0.0, 6.0, 1201):
+            s = fp.step_at(t)
+            if s is None or s.swing not in (LEFT, RIGHT) or t < s.t_lift:
+                continue
+            phase = float(np.clip((t - s.t_lift) / max(s.t_end - s.t_lift, 1e-12), 0.0, 1.0))
+            b = smooth01(phase) if profile == "quintic" else smooth_trapezoid01(np.array([phase]), fp.ramp)[0]
+            ref = s.from_pose + b * (s.to_pose - s.from_pose)
+            ref[3] = s.from_pose[3] + b * np.arctan2(np.sin(s.to_pose[3] - s.from_pose[3]),
+                                                    np.cos(s.to_pose[3] - s.from_pose[3]))
+            ref[2] += fp.height * 0.5 * (1.0 - np.cos(2.0 * np.pi * phase))
+            l, r, _ = fp.feet_at(t)
+            np.testing.assert_array_equal(l if s.swing == LEFT else r, ref)
+            n += 1
+        assert n > 300
