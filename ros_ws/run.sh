@@ -17,9 +17,10 @@ Usage: ros_ws/run.sh [options]
   --push-at S        scripted push at sim time S [s]            (default: none)
   --push-force F     push force fx,fy,fz [N] for 0.1 s          (default 0,10,0; needs --push-at)
   --realtime         pace the bridge to the wall clock (default: lockstep, deterministic)
-  --rtf F            real-time factor of --realtime (default 1.0; on a 2-core machine the tiers
-                     keep up at about 0.25: at 1.0 they miss their deadlines and the bridge
-                     holds the robot in a safe stand, see README "Reliability")
+  --rtf F            real-time factor of --realtime (default 1.0; on a 2-core machine at 1.0
+                     2-59 % of the 5 ms cycles end late and 1 of 5 measured 20 s walks fell,
+                     README "Speed (issue 11)"; a tier that stops answering puts the robot in a
+                     safe stand, README "Reliability")
   --bag DIR          bag directory to create (default bags/runs/<time>_<gait>)
   --fast-streams     also record the 0.5 ms streams (large bags)
   --bridge-param P   an extra bridge parameter NAME:=VALUE (repeatable), e.g.
