@@ -162,8 +162,10 @@ class Step:
     support_pose: np.ndarray   # (4,) the standing foot
     frame: np.ndarray          # (3,) walking frame x, y, yaw after this step
     disp: np.ndarray           # (3,) frame displacement of this step (local dx, dy, dyaw)
-    # swing_constants(from_pose, to_pose), computed at the first swing sample (the poses never change)
-    swing_consts: Optional[tuple] = field(default=None, repr=False, compare=False)
+    # swing_constants(from_pose, to_pose), computed at the first swing sample (the planner never
+    # changes a step's poses); not an __init__ argument, so dataclasses.replace(step, to_pose=...)
+    # gives a step that computes its own rather than carrying the old poses' constants
+    swing_consts: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def support(self) -> int:
@@ -385,7 +387,7 @@ class FootstepPlanner:
         Q = pts[kk]       # sup[k - 1], or mid for the run's first step (k == 0 only when first == 0)
         t_st = starts[kk]
         t_li = np.array([s.t_lift for s in window])[kk]
-        ramp = (ts < t_li) & (t_li > t_st)
+        ramp = ~before & (ts < t_li) & (t_li > t_st)   # (before: mid; a -inf sample would give nan * 0 here)
         a = (ts[ramp] - t_st[ramp]) / (t_li[ramp] - t_st[ramp])
         out[:] = P
         out[ramp] = Q[ramp] + a[:, None] * (P[ramp] - Q[ramp])
