@@ -220,3 +220,22 @@ def test_swing_samples_equal_the_plain_formula_of_before_issue_11():
             np.testing.assert_array_equal(l if s.swing == LEFT else r, ref)
             n += 1
         assert n > 300
+
+
+def test_bisection_finds_the_steps_the_old_scans_found():
+    """steps_until / step_at bisect the time-ordered steps (issue 11); the plain scans they replaced:
+    a filter over every planned step, and the last step starting at or before t."""
+    fp = make((0.2, 0.05, 0.2))
+    fp.set_time(0.0)
+    steps = fp.steps_until(8.0)
+    edges = [s.t_start for s in steps] + [s.t_lift for s in steps]
+    for t in sorted(set(edges + list(np.linspace(-0.5, 8.0, 400)))):
+        got, want = fp.steps_until(t), [s for s in fp._steps if s.t_start < t]
+        assert len(got) == len(want) and all(a is b for a, b in zip(got, want))
+        plain = None
+        if t >= fp._t_first:
+            for s in reversed(fp.steps_until(t + 1e-9)):
+                if s.t_start <= t:
+                    plain = s
+                    break
+        assert fp.step_at(t) is plain
