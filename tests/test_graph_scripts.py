@@ -179,3 +179,24 @@ def test_real_bridge_graph_starts_and_stops(graph_env, procs, tmp_path):
     os.kill(p.pid, signal.SIGINT)
     assert p.wait(timeout=30) == EXIT_OK, out.text()
     assert "nao_sim_bridge exited with status 0" in out.text()
+
+
+def test_every_graph_file_names_nodes_and_controllers_that_exist():
+    """ros_ws/graphs/*.graph (the README's start_graph.sh examples): each line's PKG EXE is a console
+    script of that package, and every `controller:=module:Class` loads (walk_realtime.graph named
+    nao_gait_nodes.stabilizer, a module that moved to nao_gait_nodes.control in the regrouping)."""
+    from importlib.metadata import entry_points
+    from nao_sim_bridge.bridge_core import load_controller
+    scripts = {ep.name: ep.value.split(".")[0] for ep in entry_points(group="console_scripts")}
+    graphs = sorted((ROOT / "ros_ws" / "graphs").glob("*.graph"))
+    assert graphs
+    for graph in graphs:
+        for line in graph.read_text().splitlines():
+            if not line.strip() or line.lstrip().startswith("#"):
+                continue
+            name, _, spec = line.partition(":")
+            pkg, exe, *args = spec.split()
+            assert scripts.get(exe) == pkg, f"{graph.name}: {name}: no console script {exe} in {pkg}"
+            for a in args:
+                if a.startswith("controller:="):
+                    load_controller(a[len("controller:="):])      # raises ValueError naming the spec
