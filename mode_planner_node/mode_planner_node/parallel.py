@@ -125,15 +125,6 @@ class _Writer:
         except ValueError:
             raise ValueError(f"{self.what}: mode {v!r} is not one of the configured modes {list(self.names)}") from None
 
-    def step(self, s: Step) -> None:
-        self.int(s.side)
-        self.array(s.pose)
-        self.float(s.t_start)
-        self.float(s.T)
-        self.name(s.mode)
-        self.array(s.zmp_from)
-        self.opt_float(s.ds_ratio)
-
     def steps(self, steps: Sequence[Step]) -> None:
         """The steps' scalars, then their poses and zmp_from as two (n, 2) arrays where every one is a
         2-vector of float64 (one array each instead of 2 n), else each step's own."""
@@ -185,7 +176,7 @@ class _Writer:
         self.float(p.z)
         self.float(p.z_dot)
         self.array(p.tau_virt)
-        self.step(p.current)
+        self.steps([p.current])                 # one Step: the steps' layout
         self.array(p.other_pose)
         self.array(p.v_des)
         self.int(p.period)
@@ -261,9 +252,6 @@ class _Reader:
     def name(self) -> str:
         return self.names[self.int()]
 
-    def step(self) -> Step:
-        return Step(self.int(), self.array(), self.float(), self.float(), self.name(), self.array(), self.opt_float())
-
     def steps(self) -> List[Step]:
         n, stacked = self.int(), self.int()
         rows = []
@@ -282,7 +270,7 @@ class _Reader:
             if v >= 0:
                 flags[k] = bool(v)
         t_now, x0, z, z_dot, tau = self.float(), self.array(), self.float(), self.float(), self.array()
-        cur, other, v_des, period, T_next = self.step(), self.array(), self.array(), self.int(), self.float()
+        cur, other, v_des, period, T_next = self.steps()[0], self.array(), self.array(), self.int(), self.float()
         f_next, th0, thd0, swing = self.array(), self.array(), self.array(), self.array()
         return PlannerInput(t_now, x0, z, z_dot, tau, cur, other, v_des, period, T_next, f_next, th0, thd0,
                             swing), flags
