@@ -187,15 +187,19 @@ def test_zmp_reference_of_samples_before_the_first_step_and_nan_is_quiet_and_exa
 
 
 def test_a_replaced_step_does_not_carry_the_old_poses_swing_constants():
-    """Step.swing_consts (feet_at's cache, issue 11) is no __init__ field: dataclasses.replace with
-    new poses starts without it instead of swinging towards the old target."""
+    """Step.swing_consts (issue 11) is derived from the step's poses when it is made, not an __init__
+    field: dataclasses.replace with new poses derives them again instead of swinging towards the old
+    target."""
     import dataclasses
+    from nao_gait_nodes.gaits.footsteps import swing_constants
     fp = make((0.2, 0.0, 0.0))
     s = next(s for s in fp.steps_until(3.0) if s.swing == LEFT)
-    fp.feet_at(0.5 * (s.t_lift + s.t_end))
-    assert s.swing_consts is not None
     moved = dataclasses.replace(s, to_pose=s.to_pose + np.array([0.05, 0.0, 0.0, 0.1]))
-    assert moved.swing_consts is None
+    for step in (s, moved):
+        delta, dyaw = swing_constants(step.from_pose, step.to_pose)
+        np.testing.assert_array_equal(step.swing_consts[0], delta)
+        assert step.swing_consts[1] == dyaw
+    assert not np.array_equal(moved.swing_consts[0], s.swing_consts[0])
 
 
 def test_swing_samples_equal_the_plain_formula_of_before_issue_11():

@@ -162,10 +162,12 @@ class Step:
     support_pose: np.ndarray   # (4,) the standing foot
     frame: np.ndarray          # (3,) walking frame x, y, yaw after this step
     disp: np.ndarray           # (3,) frame displacement of this step (local dx, dy, dyaw)
-    # swing_constants(from_pose, to_pose), computed at the first swing sample (the planner never
-    # changes a step's poses); not an __init__ argument, so dataclasses.replace(step, to_pose=...)
-    # gives a step that computes its own rather than carrying the old poses' constants
-    swing_consts: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
+    # swing_constants(from_pose, to_pose), derived once when the step is made (the planner never
+    # changes a step's poses; dataclasses.replace(step, to_pose=...) derives them again)
+    swing_consts: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        self.swing_consts = swing_constants(self.from_pose, self.to_pose)
 
     @property
     def support(self) -> int:
@@ -340,8 +342,6 @@ class FootstepPlanner:
             swing_p, support = s.from_pose.copy(), 0
         else:
             phase = (t - s.t_lift) / max(s.t_end - s.t_lift, 1e-12)
-            if s.swing_consts is None:
-                s.swing_consts = swing_constants(s.from_pose, s.to_pose)
             swing_p = swing_pose_between(s.from_pose, s.swing_consts, phase, self.height, self.profile, self.ramp)
             support = s.support
         if s.swing == LEFT:
